@@ -48,10 +48,10 @@ lint-fix: install-test
 # `make test` leaves out the tests marked `slow` (the full-length engine comparisons and campaigns);
 # `make test-all` runs every test.
 test: install-test chromium lint
-	PRECRASH_REQUIRE_BROWSER=1 $(BIN)/python -m pytest -n 2 -q -m "not slow"
+	PRECRASH_REQUIRE_BROWSER=1 $(BIN)/python -m pytest -n 2 --dist loadgroup -q -m "not slow"
 
 test-all: install-test chromium lint
-	PRECRASH_REQUIRE_BROWSER=1 $(BIN)/python -m pytest -n 2 -q
+	PRECRASH_REQUIRE_BROWSER=1 $(BIN)/python -m pytest -n 2 --dist loadgroup -q
 
 # The lowest declared versions (pyproject.toml's lower bounds, as exact pins) in a venv of their
 # own, running the CLI smoke tests against the installed (not editable) package.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 
 import pytest
@@ -16,6 +17,19 @@ from precrash.systems.brakes import configure  # noqa: E402
 
 #: The ``chromium`` fixture of the browser tests.
 pytest_plugins = ["browser_support"]
+
+
+def pytest_configure(config):
+    """In pytest-xdist's controller, before the workers start: compile the kernel (or load it from
+    numba's cache) in two processes at once, batch and recording mode (compile_kernels.py), so
+    that on a fresh checkout the workers do not both compile the same code at the same time."""
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+        return
+    script = os.path.join(os.path.dirname(__file__), "compile_kernels.py")
+    parts = [subprocess.Popen([sys.executable, script, part]) for part in ("batch", "record")]
+    for part in parts:
+        if part.wait() != 0:  # the tests that run the kernel will show why
+            print(f"compile_kernels.py {part.args[-1]} exited with code {part.returncode}", file=sys.stderr)
 
 
 @pytest.fixture(scope="session")

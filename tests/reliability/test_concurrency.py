@@ -15,6 +15,9 @@ from precrash.errors import PrecrashError
 
 from .conftest import folder_digest, outcome_digest
 
+#: pytest-xdist (make test: --dist loadgroup): the session's clean run (reliability/conftest.py) is made once, on one worker.
+pytestmark = pytest.mark.xdist_group("clean-run")
+
 #: A run that stores a chunk every half second (so that it is surely still running when the test acts).
 _SLOW_RUN = textwrap.dedent(
     """

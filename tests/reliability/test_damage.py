@@ -12,6 +12,9 @@ from precrash.errors import InputError, PrecrashError
 
 from .conftest import folder_digest, outcome_digest
 
+#: pytest-xdist (make test: --dist loadgroup): the session's clean run (reliability/conftest.py) is made once, on one worker.
+pytestmark = pytest.mark.xdist_group("clean-run")
+
 
 @pytest.fixture()
 def copy(tmp_path, clean_run):

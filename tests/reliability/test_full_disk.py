@@ -20,6 +20,9 @@ from precrash.errors import InputError, PrecrashError
 
 from .conftest import folder_digest
 
+#: pytest-xdist (make test: --dist loadgroup): the session's clean run (reliability/conftest.py) is made once, on one worker.
+pytestmark = pytest.mark.xdist_group("clean-run")
+
 
 def _no_stray_files(folder):
     stray = [p for p in folder.rglob("*") if ".tmp-" in p.name or p.name == ".staging"]

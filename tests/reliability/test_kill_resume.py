@@ -17,6 +17,9 @@ from precrash.errors import InputError
 
 from .conftest import folder_digest
 
+#: pytest-xdist (make test: --dist loadgroup): the session's clean run (reliability/conftest.py) is made once, on one worker.
+pytestmark = pytest.mark.xdist_group("clean-run")
+
 KILLER = Path(__file__).with_name("killer.py")
 #: Kill points in the order a run reaches them: each run of the chain resumes the folder the
 #: previous one was killed in and is killed at the next point.

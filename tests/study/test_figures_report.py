@@ -14,6 +14,9 @@ from precrash.report.html import Section
 from precrash.results import StudyResults
 from precrash.vocabulary import cause_label
 
+#: pytest-xdist (make test: --dist loadgroup): the paper-like study (study/conftest.py) and its written report are made once, on one worker.
+pytestmark = pytest.mark.xdist_group("paper-like")
+
 #: The configurations drawn here (drawing every one of the study would only take longer).
 DRAWN = [
     "AEB 1R/1V", "V2X partial brake 1R/1V, V2X TTC 2 s", "2-stage brake 1R/1V, V2X TTC 2 s",

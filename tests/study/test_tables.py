@@ -12,6 +12,9 @@ from precrash.analysis.metrics import kish_effective_n, share, wilson_interval
 from precrash.report.tables import AVOIDED, CAUSE_COLUMNS, TWO_STAGE_PAIRS, Table, cause_labels, paper_tables
 from precrash.vocabulary import CAUSE_LABELS
 
+#: pytest-xdist (make test: --dist loadgroup): the paper-like study (study/conftest.py) and its written report are made once, on one worker.
+pytestmark = pytest.mark.xdist_group("paper-like")
+
 
 def test_wilson_interval_matches_the_textbook_values():
     # Wilson (1927): p = 0.5 of n = 10 gives [0.2366, 0.7634]; 0 of 20 gives [0, z^2 / (n + z^2)].
