@@ -436,7 +436,7 @@ def run_command(
     workers: int | None = typer.Option(None, "--workers", help="threads (local), processes, or Dask workers of a local cluster (default: all cores)"),
     scheduler: str | None = typer.Option(None, "--scheduler", help="address of a running Dask scheduler, e.g. tcp://host:8786"),
     executor: str = typer.Option("local", "--executor", help="local (this process, numba threads), processes (a process pool) or dask"),
-    chunk_size: int | None = typer.Option(None, "--chunk-size", help="(case x configuration) runs per chunk [default 250]"),
+    chunk_size: int | None = typer.Option(None, "--chunk-size", help="(case x configuration) runs per chunk [default 1000]"),
     restart: bool = typer.Option(False, "--restart", help="discard the results already in --out", metavar=""),
     prediction: list[str] = typer.Option([], "--prediction", help="sweep every configuration over these prediction models (repeatable): cv, ca, ctrv, route, intent"),
 ) -> None:

@@ -147,11 +147,14 @@ class CaseSet:
         dt: float = DEFAULT_DT_S,
         rejected: Sequence[Rejection] = (),
         strict: bool = False,
+        validated: bool = False,
     ) -> CaseSet:
         """Validate, resample and pack cases.
 
         A case that fails validation is rejected with its reason (or, with ``strict=True``, its
         error is raised). Duplicate case ids are rejected too: the second one is listed.
+        ``validated``: every case has passed :meth:`Case.validate` already (as the paper filter's
+        cases have), so it is not repeated.
         """
         admitted: list[Case] = []
         resampled: list[Resampled] = []
@@ -159,7 +162,8 @@ class CaseSet:
         seen: set[str] = set()
         for case in cases:
             try:
-                case.validate()
+                if not validated:
+                    case.validate()
                 if case.case_id in seen:
                     raise InputError("duplicate case_id in the case set", case=case.case_id, file=case.source or None)
                 sample = resample_case(case, dt)

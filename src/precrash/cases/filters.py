@@ -123,7 +123,7 @@ def _faces(poses, sizes) -> tuple[str, str]:
 
 
 def paper_filter(cases: list[Case]) -> tuple[list[Case], list[Rejection]]:
-    """Split cases into those in the paper's field of effect and the rejected ones."""
+    """Split cases into those in the paper's field of effect, each validated, and the rejected ones."""
     kept, rejected = [], []
     for case in cases:
         reason = _rejection_reason(case)

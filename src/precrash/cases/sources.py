@@ -208,8 +208,8 @@ def load_cases(
     if paper_filter:
         from .filters import paper_filter as apply_filter
 
-        cases, dropped = apply_filter(cases)
+        cases, dropped = apply_filter(cases)  # validates every case it keeps
         rejected = list(rejected) + dropped
-    packed = CaseSet.from_cases(cases, dt=dt, rejected=rejected, strict=strict)
+    packed = CaseSet.from_cases(cases, dt=dt, rejected=rejected, strict=strict, validated=paper_filter)
     log.debug("case set: %d cases on a %g s grid, %d rejected", len(packed), dt, len(packed.rejected))
     return packed

@@ -43,7 +43,7 @@ from .casespec import CASES, CaseSpec
 
 #: Default (case x configuration) runs per chunk: large enough to keep the kernel busy, small
 #: enough for a smooth progress bar and little lost work when a run is interrupted.
-DEFAULT_CHUNK_SIZE = 250
+DEFAULT_CHUNK_SIZE = 1000
 
 # numba's default threading layer (workqueue) must not be entered by two threads at once; a
 # threaded Dask worker runs its tasks one after the other through this lock.
