@@ -137,6 +137,14 @@ def test_yearly_benefit_needs_the_same_cases_in_every_configuration():
         yearly_benefit(cases, "v2x", n_boot=50)
 
 
+def test_yearly_benefit_does_not_depend_on_the_order_of_the_rows():
+    cases = case_casualties(expected_casualties(participant_table(outcomes(), masses()), registry_with_test_functions()))
+    in_order = yearly_benefit(cases, "none", n_boot=100, seed=3)
+    # the other configurations' rows in reverse case order (the baseline's order is the bootstrap's)
+    aeb_reversed = pd.concat([cases[cases.config == c].iloc[:: 1 if c == "none" else -1] for c in cases.config.unique()])
+    pd.testing.assert_frame_equal(yearly_benefit(aeb_reversed, "none", n_boot=100, seed=3), in_order)
+
+
 def test_runs_with_a_slower_ego_but_a_harder_hit_are_listed_and_explained():
     expected = expected_casualties(participant_table(outcomes(), masses()), registry_with_test_functions())
     listed = raised_harm_runs(expected, "none")

@@ -215,10 +215,11 @@ def yearly_benefit(cases: pd.DataFrame, baseline_config, n_boot: int = DEFAULT_N
     targets: list[tuple[int, str]] = []
     for config, group in cases.groupby("config", sort=False):
         g = group.set_index("case_id")
-        if len(g) != len(order) or not g.index.isin(order).all():
-            raise InputError(f"configuration {config!r} does not hold the baseline's {len(order)} cases",
-                             table="outcomes", column="case_id")
-        g = g.loc[order]
+        if not g.index.equals(base.index):  # a study's rows are in the same case order in every configuration
+            if len(g) != len(order) or not g.index.isin(order).all():
+                raise InputError(f"configuration {config!r} does not hold the baseline's {len(order)} cases",
+                                 table="outcomes", column="case_id")
+            g = g.loc[order]
         row = {"config": config, "n_cases": len(order), "weight_total": float(weights.sum())}
         avoided = g["avoided"].to_numpy(bool)
         row["avoided_share"], row["avoided_share_lo"], row["avoided_share_hi"] = weighted_share(avoided, weights, boot, level)
