@@ -91,11 +91,21 @@ def test_the_picture_names_the_moments_and_the_cause(obstructed_story):
     bands = [label.get_text() for label in figure.axes[-1].get_yticklabels()]
     assert bands[:2] == ["onboard: sight clear", "onboard: visible"]
     assert "AEB: no time to evade" in bands and "AEB: active" in bands
-    # the scenery: every polyline of the case is drawn
-    drawn = {tuple(np.round(line.get_xydata()[0], 6)) for line in figure.axes[0].get_lines()}
-    for lines in SCENERY.values():
+    # the scenery: every polyline of the case is drawn, whole, in its set's style
+    from matplotlib.collections import LineCollection
+
+    from precrash.report.case_plot import scenery_style
+
+    drawn = {}
+    for collection in figure.axes[0].collections:
+        if isinstance(collection, LineCollection):
+            for segment in collection.get_segments():
+                drawn[tuple(np.round(segment, 6).ravel())] = collection
+    for name, lines in SCENERY.items():
         for line in lines:
-            assert tuple(np.round(line[0], 6)) in drawn
+            collection = drawn[tuple(np.round(np.asarray(line, dtype=float), 6).ravel())]
+            assert matplotlib.colors.same_color(collection.get_edgecolor()[0], scenery_style(name)["color"])
+            assert collection.get_linewidth()[0] == scenery_style(name)["linewidth"]
 
 
 def test_svg_keeps_its_text_and_png_is_a_png(obstructed_story, tmp_path):

@@ -21,12 +21,16 @@ The figure is built without pyplot (no global state, any backend).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
+from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
+from matplotlib.ticker import MaxNLocator
 
 from ..figure_files import figure_bytes as figure_bytes
 from ..figure_files import save_figure as save_figure
@@ -70,6 +74,25 @@ SCALE_STEPS_M = (1, 2, 5, 10, 20, 50, 100, 200)
 BLOCKED_RAY_STEP_S = 0.25
 #: TTC and TTB axis range [s]; values beyond are clipped by the axes.
 TIME_AXIS_S = (-1.5, 6.0)
+#: Most intervals between the ticks of an axis: bird's-eye views (both axes), the time axis, the
+#: value axes of the time series. (Each tick costs as much to draw as a line of the picture.)
+MAP_TICK_BINS = 5
+TIME_TICK_BINS = 6
+VALUE_TICK_BINS = 4
+
+
+class ViewTicks(MaxNLocator):
+    """Round tick locations (at most ``nbins`` + 1), only those inside the view.
+
+    Matplotlib draws no tick outside the view, but it makes one (tick marks, grid line, two
+    labels) for every location its locator gives, and the default gives one beyond each end.
+    """
+
+    def tick_values(self, vmin: float, vmax: float) -> np.ndarray:
+        ticks = np.asarray(super().tick_values(vmin, vmax))
+        low, high = min(vmin, vmax), max(vmin, vmax)
+        slack = 1e-10 * (high - low)  # as matplotlib's own test of a tick being in view
+        return ticks[(ticks >= low - slack) & (ticks <= high + slack)]
 
 
 def scenery_style(name: str) -> dict:
@@ -164,22 +187,17 @@ def condition_rows(story: CaseStory) -> list[tuple[str, str, np.ndarray]]:
     return rows
 
 
-def _footprint(ax, x: float, y: float, psi: float, size: tuple[float, float], colour: str, dashed: bool, zorder: float) -> None:
-    corners = rectangle_corners(x, y, psi, size[0], size[1])
-    ax.add_patch(Polygon(corners, closed=True, facecolor=colour, alpha=0.28, edgecolor="none", zorder=zorder))
-    ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=colour, linewidth=1.3, linestyle="--" if dashed else "-", zorder=zorder + 0.1))
-    # the front edge, thick, so that the heading reads at a glance
-    ax.plot(corners[[0, 3], 0], corners[[0, 3], 1], color=colour, linewidth=2.6, solid_capstyle="butt", zorder=zorder + 0.2)
-
-
 def _draw_scenery(ax, story: CaseStory) -> None:
+    """The source's polylines (one collection per style) and the view obstructions."""
     for name, lines in story.scenery.items():
         style = scenery_style(name)
-        for line in lines:
-            line = np.asarray(line, dtype=float)
-            ax.plot(line[:, 0], line[:, 1], zorder=1, **style)
-    for polygon in story.obstructions:
-        ax.add_patch(Polygon(polygon, closed=True, facecolor=OBSTRUCTION_COLOUR, edgecolor=OBSTRUCTION_EDGE, linewidth=2.0, joinstyle="round", zorder=3))
+        segments = [np.asarray(line, dtype=float) for line in lines]
+        if segments:
+            ax.add_collection(LineCollection(segments, colors=style["color"], linewidths=style["linewidth"], linestyles=[style["linestyle"]],
+                                             capstyle="projecting", joinstyle="round", zorder=1), autolim=False)
+    if story.obstructions:
+        ax.add_collection(PolyCollection([np.asarray(p, dtype=float) for p in story.obstructions], closed=True, facecolors=OBSTRUCTION_COLOUR,
+                                         edgecolors=OBSTRUCTION_EDGE, linewidths=2.0, joinstyle="round", zorder=3), autolim=False)
 
 
 def _draw_ranges(ax, story: CaseStory) -> None:
@@ -214,25 +232,49 @@ def _draw_blocked_rays(ax, story: CaseStory) -> None:
     step = max(1, int(round(BLOCKED_RAY_STEP_S / story.config.plant.dt_s)))
     rays = blocked[(blocked - blocked[0]) % step == 0]
     mounts, points = story.sensors.mount[rays], story.sensors.block_point[rays]
-    for mount, point in zip(mounts, points):
-        ax.plot([mount[0], point[0]], [mount[1], point[1]], color=BLOCKED_COLOUR, linewidth=0.6, alpha=0.45, zorder=6)
+    ax.add_collection(LineCollection(np.stack([mounts, points], axis=1), colors=BLOCKED_COLOUR, linewidths=0.6, alpha=0.45,
+                                     capstyle="projecting", zorder=6), autolim=False)
     ax.plot(points[:, 0], points[:, 1], linestyle="none", marker="o", markersize=2.5, color=BLOCKED_COLOUR, zorder=6,
             label=f"sight while blocked, every {BLOCKED_RAY_STEP_S:g} s")
 
 
 def _draw_moments(ax, story: CaseStory, groups) -> None:
-    """Both footprints and the line of sight at each key moment, numbered."""
+    """Both footprints and the line of sight at each key moment, numbered.
+
+    Each kind of element is one collection over the moments (cheaper to draw than an artist per
+    footprint): the tinted fills, above them the outlines (the opponent's dashed), then the thick
+    front edges (so that the heading reads at a glance), then the lines of sight.
+    """
     sig = story.signals
     sensors = story.sensors
-    for number, (k, _, colour) in enumerate(groups, start=1):
-        z = 5 + number * 0.01
-        _footprint(ax, sig["ego_x"][k], sig["ego_y"][k], sig["ego_psi"][k], story.ego_size, colour, False, z)
-        _footprint(ax, sig["opp_x"][k], sig["opp_y"][k], sig["opp_psi"][k], story.opp_size, colour, True, z)
+    corners, colours, dashes = [], [], []
+    sight, sight_colours, sight_styles, blocks = [], [], [], []
+    for k, _, colour in groups:
+        for who, size, dashed in (("ego", story.ego_size, False), ("opp", story.opp_size, True)):
+            corners.append(np.asarray(rectangle_corners(sig[f"{who}_x"][k], sig[f"{who}_y"][k], sig[f"{who}_psi"][k], size[0], size[1]), dtype=float))
+            colours.append(colour)
+            dashes.append("--" if dashed else "-")
         if story.onboard_in_use:
-            mount, target, block = sensors.mount[k], sensors.target[k], sensors.block_point[k]
-            ax.plot([mount[0], target[0]], [mount[1], target[1]], color=colour, linewidth=0.9, linestyle=(0, (2, 2)) if sensors.blocked[k] else "-", zorder=6)
-            if np.all(np.isfinite(block)):
-                ax.plot([block[0]], [block[1]], marker="X", color=BLOCKED_COLOUR, markersize=7, markeredgecolor="white", markeredgewidth=0.6, zorder=7)
+            sight.append([sensors.mount[k], sensors.target[k]])
+            sight_colours.append(colour)
+            sight_styles.append((0, (2, 2)) if sensors.blocked[k] else "-")
+            if np.all(np.isfinite(sensors.block_point[k])):
+                blocks.append(sensors.block_point[k])
+    if corners:
+        fills = [to_rgba(colour, 0.28) for colour in colours]
+        ax.add_collection(PolyCollection(corners, closed=True, facecolors=fills, edgecolors="none", zorder=5), autolim=False)
+        ax.add_collection(PolyCollection(corners, closed=True, facecolors="none", edgecolors=colours, linewidths=1.3, linestyles=dashes,
+                                         zorder=5.1), autolim=False)
+        fronts = [c[[0, 3]] for c in corners]
+        ax.add_collection(LineCollection(fronts, colors=colours, linewidths=2.6, capstyle="butt", zorder=5.2), autolim=False)
+    if sight:
+        ax.add_collection(LineCollection(sight, colors=sight_colours, linewidths=0.9, linestyles=sight_styles, capstyle="projecting",
+                                         zorder=6), autolim=False)
+    if blocks:
+        points = np.asarray(blocks, dtype=float)
+        ax.plot(points[:, 0], points[:, 1], linestyle="none", marker="X", color=BLOCKED_COLOUR, markersize=7, markeredgecolor="white",
+                markeredgewidth=0.6, zorder=7)
+    for number, (k, _, colour) in enumerate(groups, start=1):
         for who in ("ego", "opp"):
             ax.annotate(str(number), (sig[f"{who}_x"][k], sig[f"{who}_y"][k]), ha="center", va="center", fontsize=7, fontweight="bold", color=colour, zorder=8)
 
@@ -304,6 +346,8 @@ def _set_view(ax, limits) -> None:
     xmin, xmax, ymin, ymax = limits
     ax.dataLim.set_points(np.array([[xmin, ymin], [xmax, ymax]]))
     ax.set_aspect("equal", adjustable="datalim")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(ViewTicks(MAP_TICK_BINS, steps=[1, 2, 5, 10]))
     ax.margins(0.0)
     ax.autoscale_view()
 
@@ -342,8 +386,11 @@ def draw_birds_eye(ax, story: CaseStory, zoom_ax=None) -> None:
 
 
 def _mark_moments(ax, story: CaseStory) -> None:
-    for _, moments, colour in moment_groups(story):
-        ax.axvline(moments[0].t, color=colour, linewidth=0.9, linestyle="--", zorder=0.5)
+    """A dashed vertical line at each key moment, across the whole panel (one collection)."""
+    groups = moment_groups(story)
+    if groups:
+        ax.vlines([moments[0].t for _, moments, _ in groups], 0.0, 1.0, transform=ax.get_xaxis_transform(),
+                  colors=[colour for _, _, colour in groups], linewidths=0.9, linestyles="--", zorder=0.5)
 
 
 def _finite(values: np.ndarray) -> np.ndarray:
@@ -388,8 +435,13 @@ def _ttc_ttb_panel(ax, story: CaseStory) -> None:
 def _bands_panel(ax, story: CaseStory) -> None:
     rows = condition_rows(story)
     t = story.signals["t"]
+    bars, colours = [], []
     for row, (_, colour, mask) in enumerate(rows):
-        ax.broken_barh(true_intervals(t, mask, story.config.plant.dt_s), (row - 0.38, 0.76), facecolors=colour, alpha=0.75)
+        for start, width in true_intervals(t, mask, story.config.plant.dt_s):
+            bars.append([(start, row - 0.38), (start + width, row - 0.38), (start + width, row + 0.38), (start, row + 0.38)])
+            colours.append(colour)
+    # every band's bars in one collection, as broken_barh would draw each row
+    ax.add_collection(PolyCollection(bars, closed=True, facecolors=colours, edgecolors="none", alpha=0.75), autolim=False)
     ax.set_yticks(range(len(rows)), [label for label, _, _ in rows], fontsize=7)
     ax.set_ylim(len(rows) - 0.5, -0.5)
     ax.grid(axis="x", color="#dddddd", linewidth=0.5)
@@ -418,8 +470,11 @@ def draw_time_series(axes, story: CaseStory) -> None:
     t = story.signals["t"]
     dt = story.config.plant.dt_s
     names = [name for name, _ in time_series_panels(story)]
+    axes[0].xaxis.set_major_locator(ViewTicks(TIME_TICK_BINS, steps=[1, 2, 5, 10]))  # shared by all panels
     for ax, name in zip(axes, names):
         _PANELS[name](ax, story)
+        if name != "bands":  # the bands' ticks are their labels
+            ax.yaxis.set_major_locator(ViewTicks(VALUE_TICK_BINS, steps=[1, 2, 2.5, 5, 10]))
         _mark_moments(ax, story)
         ax.set_xlim(float(t[0]), float(t[-1]) + dt)
         if name != "bands":
@@ -442,27 +497,36 @@ _PT = 72.0
 _HINTING = 1.06
 
 
-def _text_extent_in(texts, size_pt: float, weight: str = "normal") -> tuple[float, float]:
-    """(widest line, height) [in] of the texts drawn at ``size_pt`` (the lines of each stacked)."""
+@functools.lru_cache(maxsize=4096)
+def _line_width_pt(line: str, size_pt: float, weight: str) -> float:
+    """Width [pt] of one line of text drawn at ``size_pt`` (the outline's, times :data:`_HINTING`).
+
+    Kept for the process: tick labels, legend entries and band labels recur from picture to picture.
+    """
     from matplotlib.font_manager import FontProperties
     from matplotlib.textpath import text_to_path
 
     prop = FontProperties(size=size_pt, weight=weight)
+    return text_to_path.get_text_width_height_descent(line.replace("$", ""), prop, ismath=False)[0] * _HINTING
+
+
+def _text_extent_in(texts, size_pt: float, weight: str = "normal") -> tuple[float, float]:
+    """(widest line, height) [in] of the texts drawn at ``size_pt`` (the lines of each stacked)."""
     widest, tallest = 0.0, 0.0
     for text in texts:
         lines = str(text).split("\n") if text else []
         for line in lines:
             if line.strip():
-                measured = text_to_path.get_text_width_height_descent(line.replace("$", ""), prop, ismath=False)[0]
-                widest = max(widest, measured * _HINTING)
+                widest = max(widest, _line_width_pt(line, float(size_pt), weight))
         tallest = max(tallest, len(lines) * size_pt * 1.2)
     return widest / _PT, tallest / _PT
 
 
 def _left_extent_in(ax) -> float:
     """What an axes needs left of its box [in]: its y tick labels, ticks and y label."""
-    labels = [t.get_text() for t in ax.yaxis.get_majorticklabels()] if ax.yaxis.get_tick_params()["labelleft"] else []
-    size = ax.yaxis.get_majorticklabels()[0].get_fontsize() if labels else 10.0
+    ticks = ax.yaxis.get_majorticklabels() if ax.yaxis.get_tick_params()["labelleft"] else []
+    labels = [t.get_text() for t in ticks]
+    size = ticks[0].get_fontsize() if ticks else 10.0
     width, _ = _text_extent_in(labels, size)
     label = ax.get_ylabel()
     _, label_height = _text_extent_in([label], ax.yaxis.label.get_fontsize()) if label else (0.0, 0.0)
@@ -482,7 +546,8 @@ def _legend_width_in(ax) -> float:
 
 def _bottom_extent_in(ax) -> float:
     """What an axes with x tick labels and an x label needs below its box [in]."""
-    _, ticks = _text_extent_in(["0"], ax.xaxis.get_majorticklabels()[0].get_fontsize() if ax.xaxis.get_majorticklabels() else 10.0)
+    labels = ax.xaxis.get_majorticklabels()
+    _, ticks = _text_extent_in(["0"], labels[0].get_fontsize() if labels else 10.0)
     _, label = _text_extent_in([ax.get_xlabel() or " "], ax.xaxis.label.get_fontsize())
     return ticks + label + (7.0 + ax.xaxis.labelpad) / _PT
 
