@@ -2,7 +2,9 @@
 
 The one place that turns a figure into PNG, SVG or PDF bytes or files (case-set plots, case
 pictures, the Euro NCAP grids, the study's figures). No timestamps or software versions are
-written into the files, and SVG element ids are drawn from a fixed salt.
+written into the files, and SVG element ids are drawn from a fixed salt. PNGs (and the layout
+engine's measurements) are made on an Agg canvas that draws and measures each text once per
+process (:mod:`precrash.agg_text`).
 """
 
 from __future__ import annotations
@@ -36,10 +38,20 @@ def figure_bytes(figure: Figure, fmt: str = "png", dpi: int = 110, *, salt: str 
     buffer = io.BytesIO()
     with matplotlib.rc_context({"svg.fonttype": "none" if svg_text else "path", "svg.hashsalt": salt}):
         if fmt == "png":
+            _text_cache_canvas(figure)
             figure.savefig(buffer, format=fmt, dpi=dpi, metadata=_METADATA[fmt], pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
         else:
             figure.savefig(buffer, format=fmt, dpi=dpi, metadata=_METADATA[fmt])
     return buffer.getvalue()
+
+
+def _text_cache_canvas(figure: Figure) -> None:
+    """Give the figure an Agg canvas that draws its texts from the process's cache
+    (:mod:`precrash.agg_text`), unless it has one already."""
+    from .agg_text import TextCacheCanvas
+
+    if not isinstance(figure.canvas, TextCacheCanvas):
+        TextCacheCanvas(figure)
 
 
 def save_figure(figure: Figure, path: str | Path, dpi: int = 110, *, salt: str = "precrash", svg_text: bool = True) -> Path:
@@ -72,13 +84,12 @@ def lay_out_once(figure: Figure, dpi: float) -> None:
     saved with its engine.
     """
     import matplotlib
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     engine = figure.get_layout_engine()
     if engine is None:
         return
     if figure.axes and type(engine).__name__ != "PlaceHolderLayoutEngine":
-        FigureCanvasAgg(figure)
+        _text_cache_canvas(figure)
         figure.dpi = dpi
         try:
             engine.execute(figure)

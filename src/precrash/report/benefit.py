@@ -13,7 +13,9 @@ crashes (fatal, Joksch 1993). Every other slot is empty (docs/injury.md) and the
 
 :func:`write_benefit` writes ``benefit/benefit.csv`` (every number), ``benefit/benefit.md``,
 two figures (``benefit-per-year``, ``risk-curves``; PNG and SVG) and the section's HTML
-(``benefit/section.html``), which :func:`benefit_section` reads back for the report.
+(``benefit/section.html``), which :func:`benefit_section` reads back for the report. The report
+writer makes the numbers with :func:`submit_benefit`, which hands the figures to its drawing pool,
+and writes the files with :func:`finish_benefit`.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import pandas as pd
 from matplotlib.artist import Artist
 from matplotlib.figure import Figure
 
-from ..figure_files import save_figure_formats
+from ..figure_files import figure_formats_bytes
 from ..files import write_atomic
 from ..injury.benefit import yearly_benefit
 from ..injury.bootstrap import DEFAULT_N_BOOT, DEFAULT_SEED
@@ -233,27 +235,74 @@ def masses_note(runs: pd.DataFrame, baseline: int, source: str) -> str:
             "of their kind for a missing one (docs/injury.md).")
 
 
+#: The section's figures: file name -> the function that draws it from (the table or the runs, the baseline).
+FIGURES = ("benefit-per-year", "risk-curves")
+
+
+def render_benefit_figure(name: str, data: pd.DataFrame, baseline: int) -> dict[str, bytes]:
+    """One of :data:`FIGURES` drawn from ``data`` (the table for ``benefit-per-year``, the runs for
+    ``risk-curves``): its PNG and SVG bytes (a drawing job, :mod:`precrash.report.drawing`)."""
+    draw = benefit_figure if name == "benefit-per-year" else risk_curve_figure
+    return figure_formats_bytes(draw(data, baseline), name)
+
+
+class PendingBenefit:
+    """The benefit section's numbers, made here, and its two figures, handed to a drawer."""
+
+    def __init__(self, results, drawer, n_boot: int, seed: int):
+        self.runs, self.baseline, self.how = benefit_runs(results)
+        self.table = benefit_table(self.runs, self.baseline, n_boot=n_boot, seed=seed)
+        self.n_boot, self.seed = n_boot, seed
+        self.source = str(results.study.cases.source)
+        self.notice = _case_set_notice(results)
+        # the risk curves read only these columns: the rest of the runs need not go to the drawing process
+        columns = [c for c in self.runs.columns if c in ("config", "system", "label", "sensor_set", "pb.ttc_threshold_s", "avoided", "weight")
+                   or c.startswith(("population_", "delta_v_"))]
+        self._figures = {name: drawer.submit(render_benefit_figure, name, self.table if name == "benefit-per-year" else self.runs[columns],
+                                             self.baseline) for name in FIGURES}
+
+    def figures(self) -> dict[str, dict[str, bytes]]:
+        """name -> {format: bytes} of each figure, once drawn."""
+        return {name: pending.result() for name, pending in self._figures.items()}
+
+
+def submit_benefit(results, drawer, *, n_boot: int = DEFAULT_N_BOOT, seed: int = DEFAULT_SEED) -> PendingBenefit:
+    """Make the benefit table and hand its figures to ``drawer`` (:class:`~precrash.report.drawing.Drawer`);
+    :func:`finish_benefit` writes the files."""
+    return PendingBenefit(results, drawer, n_boot, seed)
+
+
 def write_benefit(results, folder: str | Path, *, n_boot: int = DEFAULT_N_BOOT, seed: int = DEFAULT_SEED) -> Path:
-    """Write the benefit files into ``folder`` (see the module docstring); returns the section file."""
+    """Write the benefit files into ``folder`` (see the module docstring), the figures drawn in this
+    process; returns the section file."""
+    from .drawing import Drawer
+
+    with Drawer(1) as inline:
+        return finish_benefit(submit_benefit(results, inline, n_boot=n_boot, seed=seed), folder)
+
+
+def finish_benefit(pending: PendingBenefit, folder: str | Path) -> Path:
+    """Write the files of :func:`submit_benefit` into ``folder`` as its figures come; returns the section file."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    runs, baseline, how = benefit_runs(results)
-    table = benefit_table(runs, baseline, n_boot=n_boot, seed=seed)
+    runs, baseline, how, table = pending.runs, pending.baseline, pending.how, pending.table
+    n_boot, seed = pending.n_boot, pending.seed
     shown = display_table(table, baseline)
     write_atomic(folder / "benefit.csv", table.to_csv(index=False).encode("utf-8"))
     write_atomic(folder / "benefit.md", _markdown(shown).encode("utf-8"))
     from .html import figure_html, frame_html
 
     pngs = {}
-    for name, draw in (("benefit-per-year", benefit_figure), ("risk-curves", risk_curve_figure)):
-        paths = save_figure_formats(draw(table if name == "benefit-per-year" else runs, baseline), folder, name)
-        pngs[name] = paths[0]
+    for name, files in pending.figures().items():
+        for fmt, data in files.items():
+            write_atomic(folder / f"{name}.{fmt}", data)
+        pngs[name] = folder / f"{name}.png"
     base = table.iloc[0]
     body = (
-        f"<div class='notice'>{_case_set_notice(results)}</div>"
+        f"<div class='notice'>{pending.notice}</div>"
         f"<p class='note'>Baseline: {html.escape(how)}: {base[f'{MEASURE}_with']:,.1f} expected car-occupant deaths "
         f"a year in {base['weight_total']:,.0f} crashes a year. {html.escape(_slots_note())} "
-        f"{html.escape(masses_note(runs, baseline, str(results.study.cases.source)))} Intervals: 95 % "
+        f"{html.escape(masses_note(runs, baseline, pending.source))} Intervals: 95 % "
         f"percentile intervals of {n_boot:,} seeded bootstrap resamples of the cases (seed {seed}), paired across "
         "configurations; they cover the sampling of cases, not the risk function or the model.</p>"
         + frame_html(shown)

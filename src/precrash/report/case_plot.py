@@ -78,7 +78,7 @@ TIME_AXIS_S = (-1.5, 6.0)
 #: value axes of the time series. (Each tick costs as much to draw as a line of the picture.)
 MAP_TICK_BINS = 5
 TIME_TICK_BINS = 6
-VALUE_TICK_BINS = 4
+VALUE_TICK_BINS = 5
 
 
 class ViewTicks(MaxNLocator):

@@ -32,7 +32,7 @@ from typing import Any
 
 from ..files import fsync_path, sha256_file, write_atomic
 from ..study.casespec import study_cases
-from .benefit import benefit_section, write_benefit
+from .benefit import benefit_section, finish_benefit, submit_benefit, write_benefit
 from .html import Section, render_report, study_sections
 
 #: Crash causes per configuration that the report's gallery shows (the most frequent).
@@ -254,7 +254,7 @@ def write_deliverables(results, store=None, *, workers: int = 1, gallery: bool =
 
     ``store`` (an opened :class:`~precrash.study.store.ResultsStore`): skip the stages that
     verify, record each one made. Without a store, everything is written into ``results.directory``.
-    ``workers`` > 1 draws the figures and pictures in that many processes
+    ``workers`` > 1 draws the figures, the benefit section's figures and the pictures in that many processes
     (:mod:`precrash.report.drawing`): every drawing job of the stages to make is handed to them
     first, so they draw while this process writes the summary and the tables; each stage then
     writes its files as they come and is committed in the order of :data:`~precrash.study.store.STAGES`.
@@ -292,7 +292,10 @@ def write_deliverables(results, store=None, *, workers: int = 1, gallery: bool =
 
     def make_tables(target: Path) -> None:
         write_tables(results, target)
-        write_benefit(results, target / BENEFIT_FOLDER)
+        if "benefit" in pending:
+            finish_benefit(pending.pop("benefit"), target / BENEFIT_FOLDER)
+        else:
+            write_benefit(results, target / BENEFIT_FOLDER)
 
     def make_figures(target: Path) -> None:
         save_figures(pending.pop("figures"), target)
@@ -324,6 +327,10 @@ def write_deliverables(results, store=None, *, workers: int = 1, gallery: bool =
                 started = time.perf_counter()
                 pending["figures"] = submit_figures(drawer, results.figure_jobs())
                 timings["figures_s"] += time.perf_counter() - started
+            if drawing and not up_to_date("tables"):  # the benefit numbers made here, its figures drawn by the pool
+                started = time.perf_counter()
+                pending["benefit"] = submit_benefit(results, drawer)
+                timings["tables_s"] += time.perf_counter() - started
             if "pictures" in drawing:  # the stories are told here (the kernel's recording), drawn by the pool
                 started = time.perf_counter()
                 pending["pictures"] = submit_pictures(results, drawer)
