@@ -435,6 +435,7 @@ def _ttc_ttb_panel(ax, story: CaseStory) -> None:
 def _bands_panel(ax, story: CaseStory) -> None:
     rows = condition_rows(story)
     t = story.signals["t"]
+    ax.grid(axis="x", color="#dddddd", linewidth=0.5)
     bars, colours = [], []
     for row, (_, colour, mask) in enumerate(rows):
         for start, width in true_intervals(t, mask, story.config.plant.dt_s):
@@ -444,7 +445,6 @@ def _bands_panel(ax, story: CaseStory) -> None:
     ax.add_collection(PolyCollection(bars, closed=True, facecolors=colours, edgecolors="none", alpha=0.75), autolim=False)
     ax.set_yticks(range(len(rows)), [label for label, _, _ in rows], fontsize=7)
     ax.set_ylim(len(rows) - 0.5, -0.5)
-    ax.grid(axis="x", color="#dddddd", linewidth=0.5)
     for stage in story.stages:
         t_star = story.summaries[stage]["t_star_s"]
         if math.isfinite(t_star):
@@ -472,16 +472,17 @@ def draw_time_series(axes, story: CaseStory) -> None:
     names = [name for name, _ in time_series_panels(story)]
     axes[0].xaxis.set_major_locator(ViewTicks(TIME_TICK_BINS, steps=[1, 2, 5, 10]))  # shared by all panels
     for ax, name in zip(axes, names):
-        _PANELS[name](ax, story)
+        # tick settings first, while each axis has one tick (the others are made as copies of it)
+        if ax is not axes[-1]:
+            ax.tick_params(labelbottom=False)
         if name != "bands":  # the bands' ticks are their labels
             ax.yaxis.set_major_locator(ViewTicks(VALUE_TICK_BINS, steps=[1, 2, 2.5, 5, 10]))
+            ax.grid(color="#eeeeee", linewidth=0.5)
+        _PANELS[name](ax, story)
         _mark_moments(ax, story)
         ax.set_xlim(float(t[0]), float(t[-1]) + dt)
         if name != "bands":
             ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False, borderaxespad=0.0)
-            ax.grid(color="#eeeeee", linewidth=0.5)
-        if ax is not axes[-1]:
-            ax.tick_params(labelbottom=False)
     axes[-1].set_xlabel("time [s]")
 
 
