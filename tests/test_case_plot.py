@@ -184,3 +184,23 @@ def test_the_fixed_layout_cuts_nothing_and_lines_the_panels_up(system):
     lefts = {round(axes.get_position().x0, 9) for axes in [figure.axes[0], *figure.axes[2:]]}
     assert len(lefts) == 1
     assert all(text.get_window_extent(renderer).y1 <= page.y1 + 0.5 for text in figure.texts)  # the headline
+
+
+def test_each_axis_makes_only_the_ticks_it_shows(obstructed_story):
+    """Few round ticks per axis, none made outside the view (matplotlib would make and hide them)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from precrash.report.case_plot import MAP_TICK_BINS, TIME_TICK_BINS, VALUE_TICK_BINS
+
+    figure = story_figure(obstructed_story)
+    FigureCanvasAgg(figure).draw()
+    overview, zoom, *series = figure.axes
+    limits = [(overview.xaxis, MAP_TICK_BINS), (overview.yaxis, MAP_TICK_BINS), (zoom.xaxis, MAP_TICK_BINS), (zoom.yaxis, MAP_TICK_BINS)]
+    limits += [(ax.xaxis, TIME_TICK_BINS) for ax in series] + [(ax.yaxis, VALUE_TICK_BINS) for ax in series[:-1]]
+    for axis, bins in limits:
+        low, high = sorted(axis.get_view_interval())
+        locations = axis.get_majorticklocs()
+        assert 3 <= len(locations) <= bins + 1, (axis, locations)
+        assert all(low - 1e-9 * (high - low) <= t <= high + 1e-9 * (high - low) for t in locations)
+        assert len(axis.majorTicks) <= bins + 1  # none made beyond the view (those made for the first layout stay)
+    assert len(series[-1].yaxis.majorTicks) == len(series[-1].get_yticklabels())  # the bands: one tick per label

@@ -88,11 +88,10 @@ class ViewTicks(MaxNLocator):
     labels) for every location its locator gives, and the default gives one beyond each end.
     """
 
-    def tick_values(self, vmin: float, vmax: float) -> np.ndarray:
-        ticks = np.asarray(super().tick_values(vmin, vmax))
+    def tick_values(self, vmin: float, vmax: float) -> list[float]:
         low, high = min(vmin, vmax), max(vmin, vmax)
         slack = 1e-10 * (high - low)  # as matplotlib's own test of a tick being in view
-        return ticks[(ticks >= low - slack) & (ticks <= high + slack)]
+        return [float(t) for t in super().tick_values(vmin, vmax) if low - slack <= t <= high + slack]
 
 
 def scenery_style(name: str) -> dict:
@@ -232,7 +231,7 @@ def _draw_blocked_rays(ax, story: CaseStory) -> None:
     step = max(1, int(round(BLOCKED_RAY_STEP_S / story.config.plant.dt_s)))
     rays = blocked[(blocked - blocked[0]) % step == 0]
     mounts, points = story.sensors.mount[rays], story.sensors.block_point[rays]
-    ax.add_collection(LineCollection(np.stack([mounts, points], axis=1), colors=BLOCKED_COLOUR, linewidths=0.6, alpha=0.45,
+    ax.add_collection(LineCollection(list(np.stack([mounts, points], axis=1)), colors=BLOCKED_COLOUR, linewidths=0.6, alpha=0.45,
                                      capstyle="projecting", zorder=6), autolim=False)
     ax.plot(points[:, 0], points[:, 1], linestyle="none", marker="o", markersize=2.5, color=BLOCKED_COLOUR, zorder=6,
             label=f"sight while blocked, every {BLOCKED_RAY_STEP_S:g} s")
@@ -347,7 +346,7 @@ def _set_view(ax, limits) -> None:
     ax.dataLim.set_points(np.array([[xmin, ymin], [xmax, ymax]]))
     ax.set_aspect("equal", adjustable="datalim")
     for axis in (ax.xaxis, ax.yaxis):
-        axis.set_major_locator(ViewTicks(MAP_TICK_BINS, steps=[1, 2, 5, 10]))
+        axis.set_major_locator(ViewTicks(MAP_TICK_BINS, steps=[1, 2, 5, 10], min_n_ticks=3))
     ax.margins(0.0)
     ax.autoscale_view()
 
