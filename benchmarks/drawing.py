@@ -1,7 +1,7 @@
 """CPU time of drawing the main job's case pictures and study figures, this tree against another.
 
     python benchmarks/drawing.py                        # against /work/main/src
-    python benchmarks/drawing.py --baseline PATH/src --repeat 3 --pictures 18
+    python benchmarks/drawing.py --baseline PATH/src --rounds 3 --pictures 18
 
 What is drawn is what ``precrash run --preset paper`` draws: the gallery's case pictures (the
 stories :func:`precrash.report.writer.submit_pictures` hands to the drawing pool: one case per
@@ -10,11 +10,13 @@ page left out), every study figure of :func:`precrash.report.figures.figure_jobs
 200 dpi, as the figures stage writes them) and the benefit section's two figures.
 
 The stories and the study's outcomes are made once, here (a ``paper`` run without report, into a
-temporary folder, or ``--results`` of an earlier one), and pickled; each tree then draws the same
-objects in its own subprocess (``PYTHONPATH`` set to its ``src``), after one warm-up picture and
-figure (fonts found and cached). Each item's time is the least CPU time
-(:func:`time.process_time`) [s] of ``--repeat`` draws; the trees take turns round by round, so a
-change in the machine's load falls on both.
+temporary folder, or ``--results`` of an earlier one), and pickled. Each round, each tree draws
+every item once, in the order above, in a fresh subprocess (``PYTHONPATH`` set to its ``src``),
+as a worker of the drawing pool does; first it draws one picture and one figure at another
+resolution (fonts found, matplotlib's caches filled, but no text of the measured resolutions
+kept). An item's time is its least CPU time (:func:`time.process_time`) [s] over ``--rounds``
+rounds; the trees take turns, so a change in the machine's load falls on both. (Drawing the same
+item again in one process would measure it with all of its texts cached, which no run does.)
 """
 
 from __future__ import annotations
@@ -64,17 +66,14 @@ def prepare(folder: Path, results_dir: str | None) -> Path:
     return path
 
 
-def _least_cpu(function, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        started = time.process_time()
-        function()
-        best = min(best, time.process_time() - started)
-    return best
+def _cpu(function) -> float:
+    started = time.process_time()
+    function()
+    return time.process_time() - started
 
 
-def worker(inputs: Path, repeat: int, pictures: int) -> dict:
-    """Time each item in this process (the tree on ``sys.path``); returns name -> CPU [s]."""
+def worker(inputs: Path, pictures: int) -> dict:
+    """Draw each item once in this process (the tree on ``sys.path``); returns name -> CPU [s]."""
     import precrash
     from precrash.figure_files import figure_bytes, figure_formats_bytes
     from precrash.report.benefit import benefit_figure, benefit_runs, benefit_table, risk_curve_figure
@@ -88,22 +87,22 @@ def worker(inputs: Path, repeat: int, pictures: int) -> dict:
     results = load_results(data["results"])
     runs, baseline, _ = benefit_runs(results)
     table = benefit_table(runs, baseline)
-    figure_bytes(story_figure(stories[0]), "png", dpi=90)  # warm-up: fonts, caches
-    render_figure(next(iter(jobs.values())), "warm-up")
+    figure_bytes(story_figure(stories[0]), "png", dpi=72)  # warm-up at other resolutions
+    function, args = next(iter(jobs.values()))
+    figure_bytes(function(*args), "png", dpi=100)
     times = {}
     for i, story in enumerate(stories):
-        times[f"picture {i:02d} {story.config.system} {story.case_id}"] = _least_cpu(
-            lambda s=story: figure_bytes(story_figure(s), "png", dpi=90), repeat)
+        times[f"picture {i:02d} {story.config.system} {story.case_id}"] = _cpu(lambda s=story: figure_bytes(story_figure(s), "png", dpi=90))
     for name, job in jobs.items():
-        times[f"figure {name}"] = _least_cpu(lambda j=job, n=name: render_figure(j, n), repeat)
-    times["figure benefit-per-year"] = _least_cpu(lambda: figure_formats_bytes(benefit_figure(table, baseline), "b"), repeat)
-    times["figure risk-curves"] = _least_cpu(lambda: figure_formats_bytes(risk_curve_figure(runs, baseline), "r"), repeat)
+        times[f"figure {name}"] = _cpu(lambda j=job, n=name: render_figure(j, n))
+    times["figure benefit-per-year"] = _cpu(lambda: figure_formats_bytes(benefit_figure(table, baseline), "benefit-per-year"))
+    times["figure risk-curves"] = _cpu(lambda: figure_formats_bytes(risk_curve_figure(runs, baseline), "risk-curves"))
     return {"precrash": str(Path(precrash.__file__).parent), "times": times}
 
 
-def _run_worker(src: str, inputs: Path, repeat: int, pictures: int) -> dict:
+def _run_worker(src: str, inputs: Path, pictures: int) -> dict:
     env = dict(os.environ, PYTHONPATH=src)
-    out = subprocess.run([sys.executable, __file__, "--worker", str(inputs), "--repeat", str(repeat), "--pictures", str(pictures)],
+    out = subprocess.run([sys.executable, __file__, "--worker", str(inputs), "--pictures", str(pictures)],
                          env=env, check=True, capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -112,13 +111,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default="/work/main/src", help="the other tree's src folder [/work/main/src]")
     parser.add_argument("--results", default=None, help="an earlier paper run's results folder (else one is made)")
-    parser.add_argument("--repeat", type=int, default=3, help="draws per item, least CPU kept [3]")
-    parser.add_argument("--rounds", type=int, default=1, help="rounds of (baseline, this tree), least kept [1]")
+    parser.add_argument("--rounds", type=int, default=3, help="rounds of (baseline, this tree), least CPU kept [3]")
     parser.add_argument("--pictures", type=int, default=18, help="case pictures to draw (of the gallery's) [18]")
     parser.add_argument("--worker", type=Path, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker is not None:
-        print(json.dumps(worker(args.worker, args.repeat, args.pictures)))
+        print(json.dumps(worker(args.worker, args.pictures)))
         return
     with tempfile.TemporaryDirectory() as tmp:
         inputs = prepare(Path(tmp), args.results)
@@ -127,12 +125,12 @@ def main() -> None:
         print(f"load average {os.getloadavg()[0]:.1f} before")
         for _ in range(args.rounds):
             for label, src in trees.items():
-                result = _run_worker(src, inputs, args.repeat, args.pictures)
+                result = _run_worker(src, inputs, args.pictures)
                 print(f"{label}: precrash from {result['precrash']}")
                 for name, value in result["times"].items():
                     best[label][name] = min(best[label].get(name, float("inf")), value)
         print(f"load average {os.getloadavg()[0]:.1f} after")
-    print(f"least CPU of {args.repeat} draws x {args.rounds} rounds [s]")
+    print(f"least CPU of {args.rounds} rounds, each item drawn once a round [s]")
     print(f"{'item':<58} {'baseline':>9} {'this':>9} {'ratio':>6}")
     sums = {"picture": [0.0, 0.0, 0], "figure": [0.0, 0.0, 0]}
     for name, base in best["baseline"].items():

@@ -104,3 +104,18 @@ def test_the_masses_note_counts_the_cases_that_used_a_default(with_none):
     flagged.loc[first, "mass_defaulted"] = True
     note = masses_note(flagged, baseline, "pcm.csv")
     assert note.startswith("Masses: 53 of 60 cases give both (given by the case source); 7 use the documented default")
+
+
+def test_the_drawing_pool_writes_the_same_benefit_files(with_none, tmp_path):
+    """The report writer draws the benefit figures in its pool: the same files as drawn here."""
+    from precrash.report.benefit import finish_benefit, submit_benefit
+    from precrash.report.drawing import Drawer
+
+    write_benefit(with_none, tmp_path / "here", n_boot=200)
+    with Drawer(2) as pool:
+        pending = submit_benefit(with_none, pool, n_boot=200)
+        finish_benefit(pending, tmp_path / "pool")
+    here = sorted(p.name for p in (tmp_path / "here").iterdir())
+    assert here == sorted(p.name for p in (tmp_path / "pool").iterdir()) and "risk-curves.svg" in here
+    for name in here:
+        assert (tmp_path / "here" / name).read_bytes() == (tmp_path / "pool" / name).read_bytes(), name

@@ -142,8 +142,8 @@ def benefit_figure(table: pd.DataFrame, baseline: int) -> Figure:
     left.set_yticks(y, rows["label"].tolist(), fontsize=7)
     left.set_xlabel("car-occupant deaths spared per year (Joksch 1993)")
     right.set_xlabel("crashes avoided [%, weighted]")
-    left.set_title("persons spared per year, 95 % bootstrap interval", fontsize=9)
-    right.set_title("avoided share, 95 % bootstrap interval", fontsize=9)
+    left.set_title("persons spared per year, 95 % bootstrap interval", fontsize=9, y=1.0)
+    right.set_title("avoided share, 95 % bootstrap interval", fontsize=9, y=1.0)
     figure.tight_layout()
     return figure
 
@@ -194,7 +194,7 @@ def risk_curve_figure(runs: pd.DataFrame, baseline: int) -> Figure:
         axes.set_xlim(0.0, 120.0)
         axes.set_xlabel("delta-v [km/h]")
         axes.set_ylabel("risk")
-        axes.set_title(title, fontsize=9)
+        axes.set_title(title, fontsize=9, y=1.0)  # y given: not re-placed at each draw (no tick labels on top)
     figure.legend(list(handles.values()), list(handles), loc="lower center", ncol=2, fontsize=7, frameon=False)
     figure.tight_layout(rect=(0.0, 0.16, 1.0, 1.0))
     return figure

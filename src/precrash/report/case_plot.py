@@ -369,7 +369,9 @@ def draw_birds_eye(ax, story: CaseStory, zoom_ax=None) -> None:
     _scale_and_north(ax, limits[1] - limits[0])
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title("\n".join([story.configuration_line] + [story.stage_line(stage) for stage in story.stages]), fontsize=8.5)
+    # y given: the title stays at the top of the axes (where matplotlib would put it: no tick
+    # labels on top) without matplotlib measuring every tick label to check at each draw
+    ax.set_title("\n".join([story.configuration_line] + [story.stage_line(stage) for stage in story.stages]), fontsize=8.5, y=1.0)
     if zoom_ax is None:
         _legend(ax, story, groups)
         return
@@ -380,7 +382,7 @@ def draw_birds_eye(ax, story: CaseStory, zoom_ax=None) -> None:
     _set_view(zoom_ax, zoom)
     _scale_and_north(zoom_ax, zoom[1] - zoom[0])
     zoom_ax.set_xlabel("x [m]")
-    zoom_ax.set_title("conflict zone (dashed box on the left)", fontsize=8.5)
+    zoom_ax.set_title("conflict zone (dashed box on the left)", fontsize=8.5, y=1.0)
     _legend(zoom_ax, story, groups)
 
 

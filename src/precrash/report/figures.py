@@ -237,7 +237,7 @@ def avoidance_along_axis(outcomes: pd.DataFrame, axis: str, parameters: tuple[st
                   np.array([s.hi_pct for s in shares]), CURVE_COLOURS[i % len(CURVE_COLOURS)],
                   LINE_STYLES[(i // len(CURVE_COLOURS)) % len(LINE_STYLES)], "osd^v<>p"[i % 8],
                   group.label.removeprefix(SYSTEM_LABELS[system]).strip(" ,") or SYSTEM_LABELS[system])
-        axes.set_title(title, fontsize=10)
+        axes.set_title(title, fontsize=10, y=1.0)  # y given: not re-placed at each draw (no tick labels on top)
         axes.set_xlabel(axis_name(axis))
         if not numeric:
             axes.set_xticks(list(positions.values()), [format_value(v) for v in analysis.values])
@@ -286,7 +286,7 @@ def impact_speed(outcomes: pd.DataFrame) -> Figure:
             axes.step(*_ecdf(speeds), where="post", color=CURVE_COLOURS[i % len(CURVE_COLOURS)],
                       linewidth=1.1 + 1.1 * (count - 1 - i), linestyle=LINE_STYLES[i % len(LINE_STYLES)],
                       zorder=2 + i, label=f"with system{': ' + name if name else ''}")
-        axes.set_title(title, fontsize=9)
+        axes.set_title(title, fontsize=9, y=1.0)  # y given: not re-placed at each draw (no tick labels on top)
         axes.set_xlabel("Ego impact speed [km/h]")
         axes.set_xlim(left=0)
         axes.grid(alpha=0.3)
