@@ -91,11 +91,21 @@ def test_the_picture_names_the_moments_and_the_cause(obstructed_story):
     bands = [label.get_text() for label in figure.axes[-1].get_yticklabels()]
     assert bands[:2] == ["onboard: sight clear", "onboard: visible"]
     assert "AEB: no time to evade" in bands and "AEB: active" in bands
-    # the scenery: every polyline of the case is drawn
-    drawn = {tuple(np.round(line.get_xydata()[0], 6)) for line in figure.axes[0].get_lines()}
-    for lines in SCENERY.values():
+    # the scenery: every polyline of the case is drawn, whole, in its set's style
+    from matplotlib.collections import LineCollection
+
+    from precrash.report.case_plot import scenery_style
+
+    drawn = {}
+    for collection in figure.axes[0].collections:
+        if isinstance(collection, LineCollection):
+            for segment in collection.get_segments():
+                drawn[tuple(np.round(segment, 6).ravel())] = collection
+    for name, lines in SCENERY.items():
         for line in lines:
-            assert tuple(np.round(line[0], 6)) in drawn
+            collection = drawn[tuple(np.round(np.asarray(line, dtype=float), 6).ravel())]
+            assert matplotlib.colors.same_color(collection.get_edgecolor()[0], scenery_style(name)["color"])
+            assert collection.get_linewidth()[0] == scenery_style(name)["linewidth"]
 
 
 def test_svg_keeps_its_text_and_png_is_a_png(obstructed_story, tmp_path):
@@ -174,3 +184,23 @@ def test_the_fixed_layout_cuts_nothing_and_lines_the_panels_up(system):
     lefts = {round(axes.get_position().x0, 9) for axes in [figure.axes[0], *figure.axes[2:]]}
     assert len(lefts) == 1
     assert all(text.get_window_extent(renderer).y1 <= page.y1 + 0.5 for text in figure.texts)  # the headline
+
+
+def test_each_axis_makes_only_the_ticks_it_shows(obstructed_story):
+    """Few round ticks per axis, none made outside the view (matplotlib would make and hide them)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from precrash.report.case_plot import MAP_TICK_BINS, TIME_TICK_BINS, VALUE_TICK_BINS
+
+    figure = story_figure(obstructed_story)
+    FigureCanvasAgg(figure).draw()
+    overview, zoom, *series = figure.axes
+    limits = [(overview.xaxis, MAP_TICK_BINS), (overview.yaxis, MAP_TICK_BINS), (zoom.xaxis, MAP_TICK_BINS), (zoom.yaxis, MAP_TICK_BINS)]
+    limits += [(ax.xaxis, TIME_TICK_BINS) for ax in series] + [(ax.yaxis, VALUE_TICK_BINS) for ax in series[:-1]]
+    for axis, bins in limits:
+        low, high = sorted(axis.get_view_interval())
+        locations = axis.get_majorticklocs()
+        assert 3 <= len(locations) <= bins + 1, (axis, locations)
+        assert all(low - 1e-9 * (high - low) <= t <= high + 1e-9 * (high - low) for t in locations)
+        assert len(axis.majorTicks) <= bins + 1  # none made beyond the view (those made for the first layout stay)
+    assert len(series[-1].yaxis.majorTicks) == len(series[-1].get_yticklabels())  # the bands: one tick per label
