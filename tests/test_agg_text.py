@@ -11,7 +11,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.figure import Figure
 from matplotlib.font_manager import FontProperties
 
-from precrash.agg_text import TextCacheCanvas, TextCacheRenderer
+from precrash.agg_text import AVAILABLE, TextCacheCanvas, TextCacheRenderer
 from precrash.figure_files import figure_bytes
 
 TEXTS = [("Tg (5.35 s) ygj", 7.5, 0), ("speed\n[km/h]", 10, 90), ("\u2212100", 10, 0), ("Case SYN0001: crash cause Det", 13, 0),
@@ -35,6 +35,13 @@ def _ink(canvas_class, texts=TEXTS) -> np.ndarray:
 def _box(ink: np.ndarray) -> tuple[int, int, int, int]:
     rows, cols = np.nonzero(ink > 40)
     return rows.min(), rows.max(), cols.min(), cols.max()
+
+
+def test_the_pinned_matplotlib_has_what_the_cache_draws_with_and_pngs_use_it():
+    assert AVAILABLE
+    figure = _figure()
+    figure_bytes(figure, "png")
+    assert isinstance(figure.canvas, TextCacheCanvas)
 
 
 @pytest.mark.parametrize("text, size, angle", TEXTS)

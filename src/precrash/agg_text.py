@@ -23,7 +23,12 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from matplotlib.backends import _backend_agg
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg, get_hinting_flag
+
+#: Whether this matplotlib has the renderer internals the cache draws with (3.11 has; the
+#: declared lowest, 3.9, too). Where it has not, :mod:`precrash.figure_files` keeps matplotlib's canvas.
+AVAILABLE = hasattr(RendererAgg, "_prepare_font") and hasattr(getattr(_backend_agg, "RendererAgg", None), "draw_text_image")
 
 #: Texts whose extents and bitmaps are kept (each bitmap a few kB at most).
 CACHE_SIZE = 4096

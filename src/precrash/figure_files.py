@@ -48,9 +48,9 @@ def figure_bytes(figure: Figure, fmt: str = "png", dpi: int = 110, *, salt: str 
 def _text_cache_canvas(figure: Figure) -> None:
     """Give the figure an Agg canvas that draws its texts from the process's cache
     (:mod:`precrash.agg_text`), unless it has one already."""
-    from .agg_text import TextCacheCanvas
+    from .agg_text import AVAILABLE, TextCacheCanvas
 
-    if not isinstance(figure.canvas, TextCacheCanvas):
+    if AVAILABLE and not isinstance(figure.canvas, TextCacheCanvas):
         TextCacheCanvas(figure)
 
 
