@@ -180,8 +180,13 @@ def short_default_cases(default_cases):
     return default_cases.subset(np.sort(shortest))
 
 
-@pytest.mark.parametrize("model", MODELS)
-@pytest.mark.parametrize("name", list(SAMPLED_SYSTEMS))
+#: (system, model) pairs of the quick comparison: every model on the 2-stage brake (both stages),
+#: and on each stage alone the models whose code differs by stage (ctrv: the stage's own sensor
+#: delay; intent: the V2X link an AEB alone evaluates for it). The slow test below takes every pair.
+QUICK_PAIRS = [("two-stage", model) for model in MODELS] + [(name, model) for name in ("aeb", "v2x") for model in ("ctrv", "intent")]
+
+
+@pytest.mark.parametrize("name, model", QUICK_PAIRS)
 def test_engines_equal_for_every_prediction_model(short_default_cases, model, name):
     which = (MODELS.index(model) * 3 + list(SAMPLED_SYSTEMS).index(name)) % len(short_default_cases)
     compare_engines(short_default_cases.subset([which]), configure(**SAMPLED_SYSTEMS[name], prediction_model=model))
