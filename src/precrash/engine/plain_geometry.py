@@ -30,22 +30,31 @@ def rectangle(cx: float, cy: float, psi: float, length: float, width: float) -> 
 
 
 def convex_hull(points: list[Point]) -> list[Point]:
-    """Convex hull, counter-clockwise, without collinear points (monotone chain)."""
+    """Convex hull, counter-clockwise, without collinear points (monotone chain).
+
+    The last kept point ``a`` is dropped while the turn ``o -> a -> p`` (``o`` the one before it,
+    ``p`` the next point) is not to the left: cross product ``(a - o) x (p - o) <= 0``. Written
+    out in the loop rather than as a function call: this runs in every step of every reference run.
+    """
     pts = sorted(set(points))
     if len(pts) <= 2:
         return pts
-
-    def cross(o: Point, a: Point, b: Point) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
     lower: list[Point] = []
     for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0.0:
+        while len(lower) >= 2:
+            (ox, oy), (ax, ay) = lower[-2], lower[-1]
+            turn = (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox)
+            if not turn <= 0.0:  # (a NaN turn keeps the point)
+                break
             lower.pop()
         lower.append(p)
     upper: list[Point] = []
     for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0.0:
+        while len(upper) >= 2:
+            (ox, oy), (ax, ay) = upper[-2], upper[-1]
+            turn = (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox)
+            if not turn <= 0.0:  # (a NaN turn keeps the point)
+                break
             upper.pop()
         upper.append(p)
     return lower[:-1] + upper[:-1]
@@ -124,7 +133,10 @@ def first_entry(hull: list[Point], c1: Point, c2: Point = (0.0, 0.0), t_max: flo
 
     def inside(t: float) -> bool:
         px, py = c1[0] * t + c2[0] * t * t, c1[1] * t + c2[1] * t * t
-        return all(nx * px + ny * py - h <= ENTRY_TOLERANCE_M for nx, ny, h in constraints)
+        for nx, ny, h in constraints:
+            if not nx * px + ny * py - h <= ENTRY_TOLERANCE_M:  # (NaN: outside)
+                return False
+        return True
 
     for j, t in enumerate(candidates):
         if inside(t):
