@@ -33,14 +33,23 @@ def test_overlap_agrees_with_shapely():
 
 
 def brute_force_entry(a, b, w, q, t_max, step=2e-4):
-    """First sampled t at which b displaced by w t + q t^2 overlaps a."""
+    """First sampled t at which b displaced by w t + q t^2 overlaps a.
+
+    Only the samples at which the rectangles' circumscribed circles meet can overlap, so only
+    those are tested (in order, a block at a time): the same first sample as testing them all.
+    """
     t = np.arange(0.0, t_max + step, step)
     corners_a = rectangle_corners(*a)
     bx = b[0] + w[0] * t + q[0] * t * t
     by = b[1] + w[1] * t + q[1] * t * t
-    corners_b = rectangle_corners(bx, by, b[2], b[3], b[4])
-    hits = np.flatnonzero(rectangles_overlap(corners_a[None], corners_b))
-    return t[hits[0]] if hits.size else None
+    reach = math.hypot(a[3], a[4]) / 2 + math.hypot(b[3], b[4]) / 2 + 1e-6  # (rounding: test more, never fewer)
+    near = np.flatnonzero(np.hypot(bx - a[0], by - a[1]) <= reach)
+    for block in np.array_split(near, max(1, len(near) // 500)):
+        corners_b = rectangle_corners(bx[block], by[block], b[2], b[3], b[4])
+        hits = np.flatnonzero(rectangles_overlap(corners_a[None], corners_b))
+        if hits.size:
+            return t[block[hits[0]]]
+    return None
 
 
 def test_linear_first_entry_against_sampling():
