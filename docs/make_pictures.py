@@ -85,7 +85,7 @@ precrash.plot_case("default", "SYN0005", system="aeb")          # a matplotlib F
 
 ## How to read a picture
 
-- **Title**: the case and its crash cause (MODEL.md section 6), or that the crash was avoided;
+- **Title**: the case and its crash cause ([model](model.md) section 5), or that the crash was avoided;
   below it the configuration, the outcome and, per stage, t\\* (the theoretical TTB threshold),
   the activation and the stage's cause with its flags.
 - **Bird's-eye view**: the source's scenery where it has some (roadside dark, road markings grey,
