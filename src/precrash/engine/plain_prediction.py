@@ -18,6 +18,12 @@ from . import prediction as pm
 
 #: Corner signs (length, width) of a footprint, counter-clockwise.
 _CORNERS = ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0))
+#: The same as two arrays: (length signs, width signs).
+_CORNER_SIGNS = np.array(_CORNERS).T
+#: The hull's candidate bridging edges: from corner i of the first footprint (points 4..7 of
+#: :func:`hull_overlap`) to corners i - 1, i, i + 1 of the second (points 8..11).
+_BRIDGE_FROM = np.array([4 + i for i in range(4) for _ in (-1, 0, 1)])
+_BRIDGE_TO = np.array([8 + (i + shift) % 4 for i in range(4) for shift in (-1, 0, 1)])
 #: Slack [m] of the bounding-circle test that selects the pairs tested exactly.
 _CIRCLE_SLACK_M = 1e-6
 #: Ego poses tested together for x_crash (the first touching one ends the search).
@@ -127,24 +133,23 @@ def hull_overlap(ego: tuple, first: tuple, second: tuple) -> np.ndarray:
     Separating axes: the edge normals of all three, and the normals of the segments from each
     corner of ``first`` to the same and the neighbouring corners of ``second`` (the hull's
     bridging edges are among these while the two differ by less than a quarter turn; a test
-    holds this against the exact hull of ``plain_geometry``)."""
+    holds this against the exact hull of ``plain_geometry``). Each corner and axis is the
+    arithmetic of :func:`_corners` and ``cos``/``sin`` of the given headings, computed for all
+    corners of a footprint in one array operation."""
     shape = np.broadcast(ego[0], ego[2], first[0], first[2], second[0], second[2]).shape
-    corners = [np.broadcast_to(np.stack(xy, axis=-1), shape + (4,)) for part in (ego, first, second)
-               for xy in zip(*_corners(*part))]
-    x = np.concatenate(corners[0::2], axis=-1)  # (..., 12): the ego's corners, then the tube's
-    y = np.concatenate(corners[1::2], axis=-1)
-    axes_x, axes_y = [], []
-    for psi in (ego[2], first[2], second[2]):
-        c, s = np.broadcast_to(np.cos(psi), shape), np.broadcast_to(np.sin(psi), shape)
-        axes_x += [c, -s]
-        axes_y += [s, c]
-    for i in range(4):
-        for shift in (-1, 0, 1):
-            m = 8 + (i + shift) % 4
-            axes_x.append(-(y[..., m] - y[..., 4 + i]))
-            axes_y.append(x[..., m] - x[..., 4 + i])
-    ax, ay = np.stack(axes_x, axis=-1)[..., None], np.stack(axes_y, axis=-1)[..., None]
-    projection = x[..., None, :] * ax + y[..., None, :] * ay  # (..., 18 axes, 12 points)
+    x, y = np.empty(shape + (12,)), np.empty(shape + (12,))  # the ego's corners, then the tube's
+    axes_x, axes_y = np.empty(shape + (18,)), np.empty(shape + (18,))
+    for part, (cx, cy, psi, half_length, half_width) in enumerate((ego, first, second)):
+        c, s = np.cos(psi), np.sin(psi)
+        along, across = _CORNER_SIGNS[0] * np.asarray(half_length)[..., None], _CORNER_SIGNS[1] * np.asarray(half_width)[..., None]
+        c, s = np.asarray(c)[..., None], np.asarray(s)[..., None]
+        x[..., 4 * part:4 * part + 4] = np.asarray(cx)[..., None] + c * along - s * across
+        y[..., 4 * part:4 * part + 4] = np.asarray(cy)[..., None] + s * along + c * across
+        axes_x[..., 2 * part:2 * part + 2] = np.concatenate([c, -s], axis=-1)
+        axes_y[..., 2 * part:2 * part + 2] = np.concatenate([s, c], axis=-1)
+    axes_x[..., 6:] = -(y[..., _BRIDGE_TO] - y[..., _BRIDGE_FROM])
+    axes_y[..., 6:] = x[..., _BRIDGE_TO] - x[..., _BRIDGE_FROM]
+    projection = x[..., None, :] * axes_x[..., None] + y[..., None, :] * axes_y[..., None]  # (..., 18 axes, 12 points)
     ego_p, tube_p = projection[..., :4], projection[..., 4:]
     separated = (ego_p.max(axis=-1) < tube_p.min(axis=-1)) | (tube_p.max(axis=-1) < ego_p.min(axis=-1))
     return ~separated.any(axis=-1)
