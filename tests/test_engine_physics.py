@@ -10,6 +10,7 @@ from precrash.cases.builders import crossing_case
 from precrash.cases.caseset import CaseSet
 from precrash.engine.reference import simulate_case
 from precrash.engine.stopping import stopping_distance, stopping_time
+from precrash.simulation import simulate_configurations
 from precrash.systems.brakes import configure
 
 KMH = 1 / 3.6
@@ -160,5 +161,5 @@ def test_case_overlapping_at_first_sample_is_rejected_with_reason():
     assert "overlap at the first common sample" in rejection.reason
     with pytest.raises(precrash.errors.InputError, match="case inside.*overlap at the first common sample"):
         CaseSet.from_cases([bad], strict=True)
-    outcomes = precrash.simulation.simulate_configurations(cases, [configure("two-stage")], engine="reference")
+    outcomes = simulate_configurations(cases, [configure("two-stage")], engine="reference")
     assert outcomes.precrash.rejected["case_id"].tolist() == ["inside"]

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..geometry import rectangle_corners, rectangles_overlap
+from ..geometry import first_overlap_index
 
 #: Participant kinds precrash knows. The engine simulates any of them as a rectangle; the
 #: paper's case filter admits an ego ``car`` and an opponent ``car`` or ``bicycle``.
@@ -199,19 +199,25 @@ class Case:
 
 def _validate_apart_at_start(case: Case, start: float) -> None:
     """Reject footprints that already overlap at the first common sample: such a recording
-    starts inside the crash, so there is nothing to simulate (MODEL.md section 1)."""
-    states = []
-    for part in (case.ego, case.opponent):
-        tr = part.trajectory
-        psi = np.unwrap(tr.psi)
-        states.append(rectangle_corners(np.interp(start, tr.t, tr.x), np.interp(start, tr.t, tr.y),
-                                        np.interp(start, tr.t, psi), part.length_m, part.width_m))
-    if bool(rectangles_overlap(states[0], states[1])):
+    starts inside the crash, so there is nothing to simulate (MODEL.md section 1). The same
+    overlap test (touching counts) as the paper filter's search for the first contact."""
+    sizes = [(part.length_m, part.width_m) for part in (case.ego, case.opponent)]
+    if first_overlap_index(_pose_at(case.ego.trajectory, start), _pose_at(case.opponent.trajectory, start), *sizes) is not None:
         raise InputError(
             f"the footprints of ego and opponent already overlap at the first common sample (t = {start:g} s): "
             "the recording must start before the crash",
             column="t",
         )
+
+
+def _pose_at(trajectory: Trajectory, t: float) -> dict[str, np.ndarray]:
+    """x, y [m] and psi [rad] at time ``t`` [s], as arrays of one sample (headings unwrapped
+    before they are interpolated)."""
+    if trajectory.t[0] == t:  # the first sample: what the interpolation gives there, without its cost
+        columns = (trajectory.x[:1], trajectory.y[:1], trajectory.psi[:1])
+    else:
+        columns = tuple(np.interp([t], trajectory.t, values) for values in (trajectory.x, trajectory.y, np.unwrap(trajectory.psi)))
+    return {name: np.asarray(values, dtype=np.float64) for name, values in zip(("x", "y", "psi"), columns)}
 
 
 def _validate_participant(participant: Participant, role: str) -> None:
