@@ -9,6 +9,9 @@ import sys
 import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
+# Every drawing is drawn: the tests check what drawing gives (test_drawing_cache.py turns the
+# cache on where it is the subject). Set before anything starts, so subprocesses inherit it.
+os.environ["PRECRASH_DRAWING_CACHE"] = "off"
 
 import precrash  # noqa: E402
 from factories import varied_cases  # noqa: E402

@@ -213,11 +213,12 @@ def _validate_apart_at_start(case: Case, start: float) -> None:
 def _pose_at(trajectory: Trajectory, t: float) -> dict[str, np.ndarray]:
     """x, y [m] and psi [rad] at time ``t`` [s], as arrays of one sample (headings unwrapped
     before they are interpolated)."""
+    columns = (trajectory.x, trajectory.y, trajectory.psi)
     if trajectory.t[0] == t:  # the first sample: what the interpolation gives there, without its cost
-        columns = (trajectory.x[:1], trajectory.y[:1], trajectory.psi[:1])
+        at_t = [values[:1] for values in columns]
     else:
-        columns = tuple(np.interp([t], trajectory.t, values) for values in (trajectory.x, trajectory.y, np.unwrap(trajectory.psi)))
-    return {name: np.asarray(values, dtype=np.float64) for name, values in zip(("x", "y", "psi"), columns)}
+        at_t = [np.interp([t], trajectory.t, values) for values in (columns[0], columns[1], np.unwrap(columns[2]))]
+    return {name: np.asarray(values, dtype=np.float64) for name, values in zip(("x", "y", "psi"), at_t)}
 
 
 def _validate_participant(participant: Participant, role: str) -> None:

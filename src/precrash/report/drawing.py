@@ -121,11 +121,36 @@ class Drawer:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
-    def submit(self, function: Callable[..., Any], *args: Any) -> _Pooled | _Later:
-        """Run ``function(*args)``; the returned object's ``result()`` gives its value (or raises its error)."""
-        if self._pool is None:
-            return _Later(function, args)
-        return _Pooled(self._pool.submit(function, *args))
+    def submit(self, function: Callable[..., Any], *args: Any) -> _Pooled | _Later | _Cached:
+        """Run ``function(*args)``; the returned object's ``result()`` gives its value (or raises its error).
+
+        A job drawn before on the same inputs is taken from :mod:`.drawing_cache` instead, and a
+        new one is kept there once it is done."""
+        from . import drawing_cache
+
+        key = drawing_cache.job_key(function, args) if drawing_cache.cache_folder() is not None else None
+        if key is not None:
+            found, value = drawing_cache.load(key)
+            if found:
+                return _Cached(value)
+        job: _Pooled | _Later = _Later(function, args) if self._pool is None else _Pooled(self._pool.submit(function, *args))
+        return job if key is None else _Cached(job, key)
+
+
+class _Cached:
+    """A drawing taken from the cache, or a job whose value the cache keeps when it is first asked for."""
+
+    def __init__(self, value: Any, key: str | None = None):
+        self._value, self._key = value, key
+
+    def result(self) -> Any:
+        if self._key is not None:  # still a job: its value, kept
+            from . import drawing_cache
+
+            self._value = self._value.result()
+            drawing_cache.store(self._key, self._value)
+            self._key = None
+        return self._value
 
 
 class _Pooled:

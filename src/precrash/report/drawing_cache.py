@@ -1,0 +1,188 @@
+"""A cache of drawn files: a drawing job that ran before, on the same inputs, is not drawn again.
+
+A drawing job (:mod:`.drawing`) is a module-level function and its arguments; what it returns
+(the bytes of PNG, SVG and HTML files) depends on those, precrash's own code, matplotlib's
+settings and the versions of the libraries that draw. Its key is the SHA-256 of all of them:
+the function's name, its pickled arguments (the outcome rows, the recorded story of a case), a
+fingerprint of every source file of the installed precrash package, matplotlib's rcParams and
+the versions of matplotlib, NumPy and pandas. (Not in the key: the fonts installed on the
+machine; a new font that matplotlib would pick instead of its own DejaVu Sans needs the folder
+deleted.) A second ``precrash run`` on the same results (another output
+folder, a study with one configuration more) takes the unchanged figures and case pictures from
+here, byte for byte what drawing them gives.
+
+Where: ``$PRECRASH_DRAWING_CACHE`` (a folder; ``off`` switches the cache off), else
+``$XDG_CACHE_HOME/precrash/drawings`` or ``~/.cache/precrash/drawings``. Entries are written
+atomically (concurrent runs may share the folder); a broken or unreadable entry counts as
+missing and is drawn again. The folder is kept under :data:`MAX_BYTES`, the entries least
+recently used removed first. Deleting the folder is always safe.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import hashlib
+import io
+import os
+import pickle
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Environment variable naming the cache folder (or ``off``).
+ENV = "PRECRASH_DRAWING_CACHE"
+#: Size the folder is kept under [bytes] (a paper study's figures and pictures take about 15 MB).
+MAX_BYTES = 256 * 2**20
+_SUFFIX = ".pickle"
+
+
+def cache_folder() -> Path | None:
+    """The cache folder, or None when the cache is off."""
+    setting = os.environ.get(ENV, "").strip()
+    if setting.lower() in ("off", "0", "no", "false"):
+        return None
+    if setting:
+        return Path(setting).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME", "").strip() or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "precrash" / "drawings"
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """SHA-256 over every ``.py`` file of the precrash package (path and content) and the
+    versions of the drawing libraries: any change to the code that draws gives new keys."""
+    import matplotlib
+    import numpy
+    import pandas
+
+    package = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256(f"{matplotlib.__version__} {numpy.__version__} {pandas.__version__}".encode())
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+#: pickle's implementation in Python: unlike the C one, its table of how each type is saved can be changed.
+_PythonPickler: Any = pickle._Pickler
+
+
+class _KeyPickler(_PythonPickler):
+    """Pickles sets with their items sorted: a set's order follows the string hashes, which
+    differ from one process to the next, and equal arguments must give equal keys."""
+
+    dispatch = _PythonPickler.dispatch.copy()
+
+    def _save_set(self, obj: set | frozenset) -> None:
+        try:
+            items = sorted(obj)
+        except TypeError:
+            items = sorted(obj, key=repr)
+        self.save_reduce(type(obj), (items,), obj=obj)
+
+    def _save_frame(self, frame: Any) -> None:
+        """A DataFrame as its column names, dtypes and values: not pandas' own pickle, which
+        holds how its blocks happen to be laid out (equal frames, other bytes)."""
+        self.save(("DataFrame", [str(c) for c in frame.columns], [str(t) for t in frame.dtypes], _values(frame.index),
+                   [_values(frame.iloc[:, i]) for i in range(frame.shape[1])], dict(frame.attrs)))
+
+    def _save_series(self, series: Any) -> None:
+        self.save(("Series", str(series.name), str(series.dtype), _values(series.index), _values(series)))
+
+    dispatch[set] = dispatch[frozenset] = _save_set
+
+
+def _values(column: Any) -> Any:
+    """A column's values: a NumPy array (category codes and their labels for a categorical
+    column; strings and other objects pickled at once, by the C pickler)."""
+    import pandas as pd
+
+    if isinstance(column.dtype, pd.CategoricalDtype):
+        categorical = column.array  # of a Series or an index alike
+        return np.asarray(categorical.codes), pickle.dumps(list(categorical.categories), protocol=5)
+    values = np.asarray(column)
+    return pickle.dumps(values.tolist(), protocol=5) if values.dtype == object else np.ascontiguousarray(values)
+
+
+def _register_pandas() -> None:
+    import pandas as pd
+
+    _KeyPickler.dispatch[pd.DataFrame] = _KeyPickler._save_frame
+    _KeyPickler.dispatch[pd.Series] = _KeyPickler._save_series
+
+
+def job_key(function: Callable[..., Any], args: tuple) -> str | None:
+    """The key of ``function(*args)``, or None when its arguments cannot be pickled."""
+    import matplotlib
+
+    digest = hashlib.sha256(code_fingerprint().encode())
+    digest.update(repr(sorted(matplotlib.rcParams.items())).encode())  # a matplotlibrc of the user's, or settings made here
+    digest.update(f"{function.__module__}.{function.__qualname__}".encode())
+    _register_pandas()
+    buffer = io.BytesIO()
+    try:
+        _KeyPickler(buffer, protocol=5).dump(args)
+    except Exception:  # noqa: BLE001  (anything unpicklable is drawn, not cached)
+        return None
+    digest.update(buffer.getbuffer())
+    return digest.hexdigest()
+
+
+def load(key: str) -> tuple[bool, Any]:
+    """(True, value) for an entry that is there and readable, else (False, None)."""
+    folder = cache_folder()
+    if folder is None:
+        return False, None
+    path = folder / f"{key}{_SUFFIX}"
+    try:
+        value = pickle.loads(path.read_bytes())
+        os.utime(path)  # used now: kept longest when the folder is pruned
+    except FileNotFoundError:
+        return False, None
+    except Exception:  # noqa: BLE001  (a broken entry is a missing one)
+        with contextlib.suppress(OSError):
+            path.unlink()
+        return False, None
+    return True, value
+
+
+def store(key: str, value: Any) -> None:
+    """Keep ``value`` under ``key`` (written atomically); a cache that cannot be written is skipped."""
+    folder = cache_folder()
+    if folder is None:
+        return
+    temporary: str | None = None
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".", suffix=".tmp", delete=False) as handle:
+            temporary = handle.name
+            handle.write(pickle.dumps(value, protocol=5))
+        os.replace(temporary, folder / f"{key}{_SUFFIX}")
+        temporary = None
+        _prune(folder)
+    except OSError:
+        pass  # a full or read-only disk: the run goes on without keeping this drawing
+    finally:
+        if temporary is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(temporary)
+
+
+def _prune(folder: Path) -> None:
+    """Remove the least recently used entries while the folder holds more than :data:`MAX_BYTES`."""
+    entries = []
+    for path in folder.glob(f"*{_SUFFIX}"):
+        with contextlib.suppress(OSError):
+            status = path.stat()
+            entries.append((status.st_mtime, status.st_size, path))
+    total = sum(size for _, size, _ in entries)
+    for _, size, path in sorted(entries):
+        if total <= MAX_BYTES:
+            break
+        with contextlib.suppress(OSError):
+            path.unlink()
+        total -= size
