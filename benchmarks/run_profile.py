@@ -7,8 +7,11 @@ version before the speed work), each run in a fresh output folder. The two versi
 measurement falls on both; the load average is printed before and after, since on a shared
 machine the numbers are only comparable within one run of this script:
 
-- ``cold``: an empty numba cache (as after ``pip install`` in a fresh clone: every kernel compiles);
-- ``warm``: the same cache again (a second ``make run`` with a new output folder);
+- ``cold``: an empty numba cache (as after ``pip install`` in a fresh clone: every kernel compiles)
+  and an empty drawing cache (:mod:`precrash.report.drawing_cache`, in the version's own folder);
+- ``warm``: the same caches again (a second ``make run`` with a new output folder: the figures and
+  pictures are read from the drawing cache);
+- ``drawn``: warm, with the drawing cache off (every figure and picture drawn, as for new results);
 - ``rerun``: the warm run's folder once more (a finished study re-run in place);
 - start-up: ``precrash --help`` and ``python -c "import precrash"``, best of three.
 
@@ -37,6 +40,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The runs of each version, in the order they are made.
+RUNS = ("cold", "warm", "drawn", "rerun")
 PHASES = ("load_cases_s", "simulate_s", "tables_s", "figures_s", "gallery_s", "report_s")
 
 
@@ -119,7 +124,9 @@ class Version:
 
     def __init__(self, label: str, source_root: Path, work: Path):
         self.label, self.work = label, work
-        self.env = dict(os.environ, PYTHONPATH=str(source_root / "src"), NUMBA_CACHE_DIR=str(work / "numba-cache"))
+        # both caches in the version's own folder (a version that has no drawing cache ignores it)
+        self.env = dict(os.environ, PYTHONPATH=str(source_root / "src"), NUMBA_CACHE_DIR=str(work / "numba-cache"),
+                        PRECRASH_DRAWING_CACHE=str(work / "drawing-cache"))
         self.env.pop("PRECRASH_REQUIRE_BROWSER", None)
         # the console script of either version, without depending on a `python -m precrash` entry point
         self.cli = [sys.executable, "-c", "import sys; from precrash.cli import main; sys.argv[0] = 'precrash'; main()"]
@@ -127,14 +134,18 @@ class Version:
 
     def run(self, name: str, out: Path) -> dict[str, object]:
         cpu: list[float] = []
-        wall = _run([*self.cli, "run", "--preset", "paper", "--out", str(out)], self.env, self.work, cpu)
+        env = dict(self.env, PRECRASH_DRAWING_CACHE="off") if name == "drawn" else self.env
+        wall = _run([*self.cli, "run", "--preset", "paper", "--out", str(out)], env, self.work, cpu)
         return {"wall_s": wall, "cpu_s": cpu[0] if cpu else None, **(_phases(out) if name != "rerun" else {})}
 
     def measure(self, name: str, repeat: int = 1) -> None:
-        """``cold`` (empty numba cache), ``warm`` (best of ``repeat``, each in a new folder) or
+        """``cold`` (empty numba and drawing caches), ``warm`` (best of ``repeat``, each in a new
+        folder), ``drawn`` (warm with the drawing cache off: every figure and picture drawn) or
         ``rerun`` (the last warm folder once more); start-up times with the last."""
         if name == "cold":
             self.runs["cold"] = self.run("cold", self.work / "cold")
+        elif name == "drawn":
+            self.runs["drawn"] = self.run("drawn", self.work / "drawn")
         elif name == "warm":
             tries = [self.run("warm", self.work / f"warm-{i}") for i in range(repeat)]
             timed = [t for t in tries if isinstance(t["wall_s"], float)]
@@ -162,7 +173,7 @@ def extract(revision: str, folder: Path) -> Path:
 
 def _line(name: str, runs: dict) -> str:
     cells = [f"{name:>24}"]
-    for run in ("cold", "warm", "rerun"):
+    for run in RUNS:
         cpu = runs[run].get("cpu_s")
         cells.append(f"{run} {_seconds(runs[run]['wall_s'])}" + (f" (CPU {cpu:5.1f} s)" if isinstance(cpu, float) else ""))
     cells.append(f"--help {_seconds(runs['help_s'])}")
@@ -185,7 +196,7 @@ def main() -> None:
             revision = args.baseline or previous_revision()
             (tmp_path / "base").mkdir()
             versions.append(Version(f"previous {revision[:10]}", extract(revision, tmp_path / "base"), tmp_path / "base"))
-        for name in ("cold", "warm", "rerun"):
+        for name in RUNS:
             for version in versions:
                 version.measure(name, args.repeat)
         results = [v.runs for v in versions]
@@ -193,12 +204,12 @@ def main() -> None:
           f"{os.cpu_count()} cores, load average {load_before[0]:.1f} before, {os.getloadavg()[0]:.1f} after")
     for runs in results:
         print(_line(str(runs["label"]), runs))
-        for run in ("cold", "warm"):
+        for run in ("cold", "warm", "drawn"):
             phases = {k: v for k, v in runs[run].items() if k not in ("wall_s", "cpu_s")}
             print(f"{'':>26}{run} phases: " + ", ".join(f"{k[:-2]} {v:.1f}" for k, v in phases.items()))
     if len(results) == 2:
         this, base = results
-        for run in ("cold", "warm", "rerun"):
+        for run in RUNS:
             old, new = base[run]["wall_s"], this[run]["wall_s"]
             if isinstance(old, float) and isinstance(new, float):
                 old_cpu, new_cpu = base[run].get("cpu_s"), this[run].get("cpu_s")
