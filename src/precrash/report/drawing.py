@@ -7,7 +7,8 @@ is asked for; with more, in a pool of processes that start from a forkserver whi
 matplotlib and precrash's drawing modules once (:mod:`.drawing_preload`; :func:`start_server` starts it early, while the
 cases load, so that the pool is ready when the outcomes are). Jobs of several stages are
 submitted at once, so the pool keeps drawing while the main process writes tables or waits for
-the first stage's figures.
+the first stage's figures. A job drawn before on the same inputs is read from the drawing cache
+(:mod:`.drawing_cache`) instead.
 
 Matplotlib is set up once per worker (fonts found and cached when the first figure is drawn);
 the figures use :class:`matplotlib.figure.Figure` directly, never pyplot's state.

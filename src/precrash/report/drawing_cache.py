@@ -7,9 +7,8 @@ the function's name, its pickled arguments (the outcome rows, the recorded story
 fingerprint of every source file of the installed precrash package, matplotlib's rcParams and
 the versions of matplotlib, NumPy and pandas. (Not in the key: the fonts installed on the
 machine; a new font that matplotlib would pick instead of its own DejaVu Sans needs the folder
-deleted.) A second ``precrash run`` on the same results (another output
-folder, a study with one configuration more) takes the unchanged figures and case pictures from
-here, byte for byte what drawing them gives.
+deleted.) A second ``precrash run`` of the same study (into another output folder) takes its
+figures and case pictures from here, byte for byte what drawing them gives.
 
 Where: ``$PRECRASH_DRAWING_CACHE`` (a folder; ``off`` switches the cache off), else
 ``$XDG_CACHE_HOME/precrash/drawings`` or ``~/.cache/precrash/drawings``. Entries are written
@@ -85,27 +84,33 @@ class _KeyPickler(_PythonPickler):
         self.save_reduce(type(obj), (items,), obj=obj)
 
     def _save_frame(self, frame: Any) -> None:
-        """A DataFrame as its column names, dtypes and values: not pandas' own pickle, which
-        holds how its blocks happen to be laid out (equal frames, other bytes)."""
-        self.save(("DataFrame", [str(c) for c in frame.columns], [str(t) for t in frame.dtypes], _values(frame.index),
-                   [_values(frame.iloc[:, i]) for i in range(frame.shape[1])], dict(frame.attrs)))
+        """A DataFrame as the digest of its columns' names, dtypes and values: not pandas' own
+        pickle, which holds how its blocks happen to be laid out (equal frames, other bytes)."""
+        digest = hashlib.sha256(_column_bytes(frame.index))
+        for i, name in enumerate(frame.columns):
+            digest.update(_column_bytes(frame.iloc[:, i], name))
+        self.save(("DataFrame", digest.digest(), dict(frame.attrs)))
 
     def _save_series(self, series: Any) -> None:
-        self.save(("Series", str(series.name), str(series.dtype), _values(series.index), _values(series)))
+        self.save(("Series", hashlib.sha256(_column_bytes(series.index) + _column_bytes(series, series.name)).digest()))
 
     dispatch[set] = dispatch[frozenset] = _save_set
 
 
-def _values(column: Any) -> Any:
-    """A column's values: a NumPy array (category codes and their labels for a categorical
-    column; strings and other objects pickled at once, by the C pickler)."""
+def _column_bytes(column: Any, name: Any = None) -> bytes:
+    """A column's (or an index's) name, dtype and values as bytes: a NumPy column's raw values,
+    a categorical's codes and labels, any other column's values pickled (by the C pickler)."""
     import pandas as pd
 
+    header = pickle.dumps((str(name), str(column.dtype), len(column)), protocol=5)
     if isinstance(column.dtype, pd.CategoricalDtype):
         categorical = column.array  # of a Series or an index alike
-        return np.asarray(categorical.codes), pickle.dumps(list(categorical.categories), protocol=5)
-    values = np.asarray(column)
-    return pickle.dumps(values.tolist(), protocol=5) if values.dtype == object else np.ascontiguousarray(values)
+        values = np.asarray(categorical.codes).tobytes() + pickle.dumps(list(categorical.categories), protocol=5)
+    elif isinstance(column.dtype, np.dtype) and column.dtype != object:
+        values = np.ascontiguousarray(column.to_numpy()).tobytes()
+    else:  # strings, nullable booleans and floats (pd.NA), objects
+        values = pickle.dumps(column.to_numpy(dtype=object).tolist(), protocol=5)
+    return header + len(values).to_bytes(8, "little") + values
 
 
 def _register_pandas() -> None:
