@@ -3,15 +3,22 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 
 import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
-# Every drawing is drawn: the tests check what drawing gives (test_drawing_cache.py turns the
-# cache on where it is the subject). Set before anything starts, so subprocesses inherit it.
-os.environ["PRECRASH_DRAWING_CACHE"] = "off"
+# One drawing cache for the session, empty when it starts (never the user's own): every drawing
+# of distinct inputs is drawn once, and the many runs that repeat a study (resumed, killed,
+# concurrent, second runs) read it back. The tests whose subject is that two drawings agree ask
+# for `drawing_cache_off`; test_drawing_cache.py gives each test a folder of its own. Made in
+# the process pytest starts in, before anything runs: xdist's workers and every subprocess
+# inherit it.
+if "PYTEST_XDIST_WORKER" not in os.environ:
+    os.environ["PRECRASH_DRAWING_CACHE"] = _SESSION_DRAWINGS = tempfile.mkdtemp(prefix="precrash-test-drawings-")
 
 import precrash  # noqa: E402
 from factories import varied_cases  # noqa: E402
@@ -33,6 +40,17 @@ def pytest_configure(config):
     for part in parts:
         if part.wait() != 0:  # the tests that run the kernel will show why
             print(f"compile_kernels.py {part.args[-1]} exited with code {part.returncode}", file=sys.stderr)
+
+
+def pytest_unconfigure(config):
+    if "PYTEST_XDIST_WORKER" not in os.environ:
+        shutil.rmtree(_SESSION_DRAWINGS, ignore_errors=True)
+
+
+@pytest.fixture
+def drawing_cache_off(monkeypatch):
+    """Every drawing of the test is drawn (for the tests that compare two drawings of one job)."""
+    monkeypatch.setenv("PRECRASH_DRAWING_CACHE", "off")
 
 
 @pytest.fixture(scope="session")

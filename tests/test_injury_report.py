@@ -106,6 +106,7 @@ def test_the_masses_note_counts_the_cases_that_used_a_default(with_none):
     assert note.startswith("Masses: 53 of 60 cases give both (given by the case source); 7 use the documented default")
 
 
+@pytest.mark.usefixtures("drawing_cache_off")
 def test_the_drawing_pool_writes_the_same_benefit_files(with_none, tmp_path):
     """The report writer draws the benefit figures in its pool: the same files as drawn here."""
     from precrash.report.benefit import finish_benefit, submit_benefit

@@ -24,6 +24,7 @@ def jobs(case_store):
     return chosen, story_of("default", "SYN0010", system="two-stage")
 
 
+@pytest.mark.usefixtures("drawing_cache_off")
 def test_the_pool_draws_the_same_bytes_as_this_process(jobs):
     figures, story = jobs
     with Drawer(1) as here, Drawer(2) as pool:
