@@ -32,6 +32,29 @@ def test_overlap_agrees_with_shapely():
     assert checked > 1900
 
 
+def test_the_enclosing_circles_shortcut_gives_the_exact_answer():
+    """overlap() calls polygons apart from their enclosing circles: never where the Minkowski
+    test finds an overlap, also for footprints corner to corner at the circles' reach."""
+    rng = np.random.default_rng(5)
+    apart = 0
+    for _ in range(3000):
+        a, b = random_rect(rng), random_rect(rng)
+        direction = rng.uniform(-math.pi, math.pi)
+        reach = math.hypot(a[3], a[4]) / 2 + math.hypot(b[3], b[4]) / 2
+        distance = reach * rng.choice([rng.uniform(0.0, 1.0), 1.0 + rng.uniform(-1e-6, 1e-6)])
+        b = (a[0] + distance * math.cos(direction), a[1] + distance * math.sin(direction), *b[2:])
+        pa, pb = geo.rectangle(*a), geo.rectangle(*b)
+        exact = geo.contains(geo.minkowski_difference(pa, pb), (0.0, 0.0))
+        assert geo.overlap(pa, pb) == exact
+        apart += not exact
+    # two similar rectangles touching corner to corner along their common diagonal: their
+    # centres are exactly the circles' reach apart, and touching is an overlap
+    a, b = (0.0, 0.0, 0.0, 4.0, 2.0), (3.0, 1.5, 0.0, 2.0, 1.0)
+    assert math.hypot(3.0, 1.5) == pytest.approx(math.hypot(4.0, 2.0) / 2 + math.hypot(2.0, 1.0) / 2, rel=1e-15)
+    assert geo.overlap(geo.rectangle(*a), geo.rectangle(*b))
+    assert 100 < apart < 2900
+
+
 def brute_force_entry(a, b, w, q, t_max, step=2e-4):
     """First sampled t at which b displaced by w t + q t^2 overlaps a.
 

@@ -88,8 +88,27 @@ def contains(hull: list[Point], p: Point, slack_m: float = 0.0) -> bool:
 
 
 def overlap(a: list[Point], b: list[Point]) -> bool:
-    """Whether two convex polygons overlap (touching counts, no tolerance: MODEL.md section 2)."""
+    """Whether two convex polygons overlap (touching counts, no tolerance: MODEL.md section 2).
+
+    Polygons whose enclosing circles are more than :data:`APART_MARGIN_M` apart are apart
+    without building their Minkowski difference (most steps of a run, far from the crash)."""
+    (ax, ay), ra = _enclosing_circle(a)
+    (bx, by), rb = _enclosing_circle(b)
+    if math.hypot(ax - bx, ay - by) > ra + rb + APART_MARGIN_M:
+        return False
     return contains(minkowski_difference(a, b), (0.0, 0.0))
+
+
+#: Gap [m] between two enclosing circles beyond which :func:`overlap` calls the polygons apart
+#: at once: a million times the rounding of the exact test at the distances of a scene.
+APART_MARGIN_M = 1e-6
+
+
+def _enclosing_circle(polygon: list[Point]) -> tuple[Point, float]:
+    """A circle holding every vertex: centred on their mean, through the farthest one [m]."""
+    n = len(polygon)
+    cx, cy = sum(x for x, _ in polygon) / n, sum(y for _, y in polygon) / n
+    return (cx, cy), max(math.hypot(x - cx, y - cy) for x, y in polygon)
 
 
 def _roots(qa: float, qb: float, qc: float) -> list[float]:
