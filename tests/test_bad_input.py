@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import precrash
+from cli_support import run_cli
 from precrash.cases.builders import crossing_case
 from precrash.cases.caseset import CaseSet
 from precrash.cases.model import Participant, Trajectory
@@ -95,15 +96,20 @@ def test_cli_exit_code_2_when_nothing_is_usable(tmp_path):
     assert_clean_failure(cli("simulate", str(store)), "no usable case", "not a finite number")
 
 
-def test_cli_exit_code_2_for_bad_names_and_files(tmp_path):
-    assert_clean_failure(cli("simulate", "default", "--system", "abs"), "unknown system")
-    assert_clean_failure(cli("simulate", "default", "--set", "aeb_jerk=3"), "unknown setting 'aeb_jerk'")
-    assert_clean_failure(cli("simulate", "default", "--set", "aeb.jerk_mps3=fast"), "expects a number")
-    assert_clean_failure(cli("simulate", str(tmp_path / "missing.mdb")), "no such file")
+def test_cli_exit_code_2_for_bad_names_and_files(tmp_path, capsys):
+    """In this process (the subprocess tests above and below check the real entry point)."""
+    def in_process(*args):
+        code, out, err = run_cli(capsys, *args)
+        return subprocess.CompletedProcess(args, code, out, err)
+
+    assert_clean_failure(in_process("simulate", "default", "--system", "abs"), "unknown system")
+    assert_clean_failure(in_process("simulate", "default", "--set", "aeb_jerk=3"), "unknown setting 'aeb_jerk'")
+    assert_clean_failure(in_process("simulate", "default", "--set", "aeb.jerk_mps3=fast"), "expects a number")
+    assert_clean_failure(in_process("simulate", str(tmp_path / "missing.mdb")), "no such file")
     broken = tmp_path / "broken.npz"
     broken.write_bytes(b"not a zip file at all")
-    assert_clean_failure(cli("simulate", str(broken)), "not a readable precrash case store")
-    assert_clean_failure(cli("simulate", "default", "--out", str(tmp_path / "x.xlsx")), "must end in .csv or .parquet")
+    assert_clean_failure(in_process("simulate", str(broken)), "not a readable precrash case store")
+    assert_clean_failure(in_process("simulate", "default", "--out", str(tmp_path / "x.xlsx")), "must end in .csv or .parquet")
 
 
 def test_compact_store_refuses_non_finite_values(tmp_path):
