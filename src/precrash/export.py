@@ -6,9 +6,9 @@ trajectories of the runs, as :class:`~precrash.cases.model.Case` objects:
 - system ``none``: the **recorded case** itself, its samples as the source gave them (a run
   without a system replays the recording; the export keeps the whole recording, not only the
   part before the impact, so that the exported case can be simulated again with any system);
-- any other system: the ego of the closed-loop run of the reference engine
-  (``simulate_case(..., record=True)``, 10 ms steps from the first common sample to the impact
-  or the end of the run) and the opponent as recorded over the same steps (extrapolated at its
+- any other system: the ego of the closed-loop run in the kernel's recording mode
+  (:func:`~precrash.engine.kernel.record_pair`, the code path of the batch run and of the case
+  pictures; 10 ms steps from the first common sample to the impact or the end of the run) and the opponent as recorded over the same steps (extrapolated at its
   last speed past its recording, as the engine does). Attributes name the system and the
   outcome (``avoided``, ``t_impact_s``, ``t_pb_s``, ``t_aeb_s``).
 
@@ -42,18 +42,18 @@ def simulated_trajectories(cases: CaseSet, case_ids: Iterable[str] | None, confi
         raise InputError(f"no case {', '.join(missing[:5])} in the case set (its ids look like {example})")
     if config.system == "none":
         return [cases.cases[known[c]].replace(attributes=dict(cases.cases[known[c]].attributes, system="none")) for c in ids]
-    from .engine.reference import simulate_case
+    from .analysis.story import outcome_of, signals_of
+    from .engine.kernel import record_pair
 
     runs = []
     for case_id in ids:
         i = known[case_id]
-        run = simulate_case(cases, i, config, record=True)
-        runs.append(_run_case(cases.cases[i], run, cases.t0[i], cases.dt, config))
+        row, record = record_pair(cases, i, config)
+        runs.append(_run_case(cases.cases[i], signals_of(record, ()), outcome_of(row), cases.t0[i], cases.dt, config))
     return runs
 
 
-def _run_case(case: Case, run, t0: float, dt: float, config) -> Case:
-    signals = run.signals
+def _run_case(case: Case, signals: dict[str, np.ndarray], outcome: dict, t0: float, dt: float, config) -> Case:
     steps = len(signals["t"])
     t = t0 + dt * np.arange(steps)  # the grid exactly as the case set builds it
     ego_a = np.asarray(signals["ego_a"], dtype=np.float64) if "ego_a" in signals else np.zeros(steps)
@@ -64,7 +64,7 @@ def _run_case(case: Case, run, t0: float, dt: float, config) -> Case:
         ego_a[k] = ego_a[k - 1] if k > 0 else 0.0
     ego = Trajectory(t=t, x=signals["ego_x"], y=signals["ego_y"], psi=signals["ego_psi"], v=signals["ego_v"], a=ego_a)
     opponent = Trajectory(t=t, x=signals["opp_x"], y=signals["opp_y"], psi=signals["opp_psi"], v=signals["opp_v"], a=signals["opp_a"])
-    outcome = {key: _plain(run.outcome.get(key)) for key in ("avoided", "t_impact_s", "t_pb_s", "t_aeb_s")}
+    outcome = {key: _plain(outcome.get(key)) for key in ("avoided", "t_impact_s", "t_pb_s", "t_aeb_s")}
     return case.replace(
         ego=case.ego.__class__(case.ego.kind, case.ego.length_m, case.ego.width_m, ego, case.ego.wheelbase_m),
         opponent=case.opponent.__class__(case.opponent.kind, case.opponent.length_m, case.opponent.width_m, opponent, case.opponent.wheelbase_m),
