@@ -36,6 +36,7 @@ from ..injury.columns import POPULATION_NAMES, case_masses_of, injury_columns, r
 from ..injury.risk import SEVERITIES, default_registry
 from ..schema import INJURY_COLUMNS
 from ..study.casespec import study_cases
+from .figures import save_figures
 
 SECTION_ID = "benefit"
 SECTION_TITLE = "Benefit in persons per year"
@@ -236,18 +237,17 @@ def masses_note(runs: pd.DataFrame, baseline: int, source: str) -> str:
 
 
 #: The section's figures: file name -> the function that draws it from (the table or the runs, the baseline).
-FIGURES = ("benefit-per-year", "risk-curves")
+FIGURES = {"benefit-per-year": benefit_figure, "risk-curves": risk_curve_figure}
 
 
 def render_benefit_figure(name: str, data: pd.DataFrame, baseline: int) -> dict[str, bytes]:
     """One of :data:`FIGURES` drawn from ``data`` (the table for ``benefit-per-year``, the runs for
     ``risk-curves``): its PNG and SVG bytes (a drawing job, :mod:`precrash.report.drawing`)."""
-    draw = benefit_figure if name == "benefit-per-year" else risk_curve_figure
-    return figure_formats_bytes(draw(data, baseline), name)
+    return figure_formats_bytes(FIGURES[name](data, baseline), name)
 
 
 class PendingBenefit:
-    """The benefit section's numbers, made here, and its two figures, handed to a drawer."""
+    """The benefit section's numbers, made here, and its figures (name -> pending drawing), handed to a drawer."""
 
     def __init__(self, results, drawer, n_boot: int, seed: int):
         self.runs, self.baseline, self.how = benefit_runs(results)
@@ -258,12 +258,8 @@ class PendingBenefit:
         # the risk curves read only these columns: the rest of the runs need not go to the drawing process
         columns = [c for c in self.runs.columns if c in ("config", "system", "label", "sensor_set", "pb.ttc_threshold_s", "avoided", "weight")
                    or c.startswith(("population_", "delta_v_"))]
-        self._figures = {name: drawer.submit(render_benefit_figure, name, self.table if name == "benefit-per-year" else self.runs[columns],
-                                             self.baseline) for name in FIGURES}
-
-    def figures(self) -> dict[str, dict[str, bytes]]:
-        """name -> {format: bytes} of each figure, once drawn."""
-        return {name: pending.result() for name, pending in self._figures.items()}
+        data = {"benefit-per-year": self.table, "risk-curves": self.runs[columns]}
+        self.figures = {name: drawer.submit(render_benefit_figure, name, data[name], self.baseline) for name in FIGURES}
 
 
 def submit_benefit(results, drawer, *, n_boot: int = DEFAULT_N_BOOT, seed: int = DEFAULT_SEED) -> PendingBenefit:
@@ -292,11 +288,7 @@ def finish_benefit(pending: PendingBenefit, folder: str | Path) -> Path:
     write_atomic(folder / "benefit.md", _markdown(shown).encode("utf-8"))
     from .html import figure_html, frame_html
 
-    pngs = {}
-    for name, files in pending.figures().items():
-        for fmt, data in files.items():
-            write_atomic(folder / f"{name}.{fmt}", data)
-        pngs[name] = folder / f"{name}.png"
+    pngs = {name: paths[0] for name, paths in save_figures(pending.figures, folder).items()}
     base = table.iloc[0]
     body = (
         f"<div class='notice'>{pending.notice}</div>"
