@@ -30,34 +30,29 @@ def rectangle(cx: float, cy: float, psi: float, length: float, width: float) -> 
 
 
 def convex_hull(points: list[Point]) -> list[Point]:
-    """Convex hull, counter-clockwise, without collinear points (monotone chain).
-
-    The last kept point ``a`` is dropped while the turn ``o -> a -> p`` (``o`` the one before it,
-    ``p`` the next point) is not to the left: cross product ``(a - o) x (p - o) <= 0``. Written
-    out in the loop rather than as a function call: this runs in every step of every reference run.
-    """
+    """Convex hull, counter-clockwise, without collinear points (monotone chain: the lower
+    chain over the points sorted, then the upper one over them reversed)."""
     pts = sorted(set(points))
     if len(pts) <= 2:
         return pts
-    lower: list[Point] = []
+    return _left_turns(pts)[:-1] + _left_turns(pts[::-1])[:-1]
+
+
+def _left_turns(pts: list[Point]) -> list[Point]:
+    """The points kept by one chain of :func:`convex_hull`: the last kept point ``a`` is dropped
+    while the turn ``o -> a -> p`` (``o`` the one before it, ``p`` the next point) is not to the
+    left, cross product ``(a - o) x (p - o) <= 0``. Written out in the loop rather than as a
+    function call: this runs in every step of every reference run."""
+    kept: list[Point] = []
     for p in pts:
-        while len(lower) >= 2:
-            (ox, oy), (ax, ay) = lower[-2], lower[-1]
+        while len(kept) >= 2:
+            (ox, oy), (ax, ay) = kept[-2], kept[-1]
             turn = (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox)
             if not turn <= 0.0:  # (a NaN turn keeps the point)
                 break
-            lower.pop()
-        lower.append(p)
-    upper: list[Point] = []
-    for p in reversed(pts):
-        while len(upper) >= 2:
-            (ox, oy), (ax, ay) = upper[-2], upper[-1]
-            turn = (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox)
-            if not turn <= 0.0:  # (a NaN turn keeps the point)
-                break
-            upper.pop()
-        upper.append(p)
-    return lower[:-1] + upper[:-1]
+            kept.pop()
+        kept.append(p)
+    return kept
 
 
 def minkowski_difference(a: list[Point], b: list[Point]) -> list[Point]:
