@@ -77,3 +77,13 @@ def test_the_reference_engine_reports_progress_without_a_terminal(tmp_path):
 def test_simulate_rejects_a_bad_engine_before_loading_cases(capsys):
     assert cli("simulate", "no-such-source.npz", "--engine", "fast") == 2
     assert "--engine must be kernel or reference" in capsys.readouterr().err
+
+
+def test_the_chunk_size_help_names_the_default_the_executor_uses():
+    """The CLI writes the default out (importing the executors would slow ``--help``): it must stay true."""
+    import inspect
+
+    from precrash.cli import run_command
+    from precrash.study.executors import DEFAULT_CHUNK_SIZE
+
+    assert f"[default {DEFAULT_CHUNK_SIZE}]" in inspect.signature(run_command).parameters["chunk_size"].default.help

@@ -8,8 +8,9 @@ trajectories of the runs, as :class:`~precrash.cases.model.Case` objects:
   part before the impact, so that the exported case can be simulated again with any system);
 - any other system: the ego of the closed-loop run in the kernel's recording mode
   (:func:`~precrash.engine.kernel.record_pair`, the code path of the batch run and of the case
-  pictures; 10 ms steps from the first common sample to the impact or the end of the run) and the opponent as recorded over the same steps (extrapolated at its
-  last speed past its recording, as the engine does). Attributes name the system and the
+  pictures; 10 ms steps from the first common sample to the impact or the end of the run) and
+  the opponent as recorded over the same steps (extrapolated at its last speed past its
+  recording, as the engine does). Attributes name the system and the
   outcome (``avoided``, ``t_impact_s``, ``t_pb_s``, ``t_aeb_s``).
 
 :func:`export_runs` writes them: trajectory tables (``tables/parquet`` and ``tables/csv``, the
