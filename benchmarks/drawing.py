@@ -1,7 +1,7 @@
 """CPU time of drawing the main job's case pictures and study figures, this tree against another.
 
-    python benchmarks/drawing.py                        # against /work/main/src
-    python benchmarks/drawing.py --baseline PATH/src --rounds 3 --pictures 18
+    python benchmarks/drawing.py                        # against the previous commit (HEAD~1)
+    python benchmarks/drawing.py --baseline REV --rounds 3 --pictures 18
 
 What is drawn is what ``precrash run --preset paper`` draws: the gallery's case pictures (the
 stories :func:`precrash.report.writer.submit_pictures` hands to the drawing pool: one case per
@@ -30,6 +30,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from run_profile import extract, previous_revision
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -109,7 +111,7 @@ def _run_worker(src: str, inputs: Path, pictures: int) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--baseline", default="/work/main/src", help="the other tree's src folder [/work/main/src]")
+    parser.add_argument("--baseline", default=None, help="git revision to compare with [HEAD~1]")
     parser.add_argument("--results", default=None, help="an earlier paper run's results folder (else one is made)")
     parser.add_argument("--rounds", type=int, default=3, help="rounds of (baseline, this tree), least CPU kept [3]")
     parser.add_argument("--pictures", type=int, default=18, help="case pictures to draw (of the gallery's) [18]")
@@ -120,7 +122,10 @@ def main() -> None:
         return
     with tempfile.TemporaryDirectory() as tmp:
         inputs = prepare(Path(tmp), args.results)
-        trees = {"baseline": args.baseline, "this": str(ROOT / "src")}
+        revision = args.baseline or previous_revision()
+        (Path(tmp) / "baseline").mkdir()
+        trees = {"baseline": str(extract(revision, Path(tmp) / "baseline") / "src"), "this": str(ROOT / "src")}
+        print(f"baseline: {revision}")
         best: dict[str, dict[str, float]] = {label: {} for label in trees}
         print(f"load average {os.getloadavg()[0]:.1f} before")
         for _ in range(args.rounds):

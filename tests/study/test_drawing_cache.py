@@ -60,7 +60,6 @@ def test_a_second_run_takes_every_drawing_from_the_cache_byte_for_byte(tmp_path,
     assert _entries(cache) == kept
 
 
-
 def test_a_job_is_run_once_and_then_read_back(cache):
     with Drawer(1) as drawer:
         assert drawer.submit(tripled, "ab").result() == "ababab"
