@@ -148,10 +148,13 @@ def evaluate_stage(stage: Stage, config: Configuration, mu: float, ego: tuple, o
     ``t`` [s] on the run's own clock (the plant's). The simulation passes ego-centred positions.
     ``motions``: the (ego, opponent) predicted motions of a prediction model other than ``cv``
     (sampled geometry, ``plain_prediction.py``); None: constant velocity, in closed form.
-    ``memo``: answers already found for these motions in this step (filled in).
+    ``memo``: answers already found in this step for the same states (and motions), which do
+    not depend on the stage: the configuration space, TTC, time-to-evade and the tube per safety
+    distance (filled in; the stages of a step share it).
     """
+    memo = {} if memo is None else memo
     if motions is not None:
-        return _evaluate_sampled(stage, config, mu, ego, opp, sizes, plant, t, a_now, motions, {} if memo is None else memo)
+        return _evaluate_sampled(stage, config, mu, ego, opp, sizes, plant, t, a_now, motions, memo)
     ex, ey, epsi, ev = ego
     ox, oy, opsi, ov = opp
     el, ew, ol, ow = sizes
@@ -159,20 +162,24 @@ def evaluate_stage(stage: Stage, config: Configuration, mu: float, ego: tuple, o
     uo = (math.cos(opsi), math.sin(opsi))
     rel_v = (ov * uo[0] - ev * ue[0], ov * uo[1] - ev * ue[1])
     ego_fp = geo.rectangle(ex, ey, epsi, el, ew)
-    opp_fp = geo.rectangle(ox, oy, opsi, ol, ow)
-    config_space = geo.minkowski_difference(ego_fp, opp_fp)
-
-    # crash predicted, TTC: constant velocity and heading for both
-    ttc = geo.first_entry(config_space, rel_v, t_max=config.prediction.horizon_s)
+    # the answers that do not depend on the stage (but for the tube's safety distance) are
+    # shared by the stages of a step through ``memo``: the same states, the same arithmetic
+    if "config_space" not in memo:
+        memo["config_space"] = geo.minkowski_difference(ego_fp, geo.rectangle(ox, oy, opsi, ol, ow))
+        # crash predicted, TTC: constant velocity and heading for both
+        memo["ttc"] = geo.first_entry(memo["config_space"], rel_v, t_max=config.prediction.horizon_s)
+    config_space, ttc = memo["config_space"], memo["ttc"]
     predicted = ttc is not None
     ttc_ok = ttc is not None and ttc <= stage.ttc_threshold
 
     # the tube: the opponent's footprint grown by d_s on every side, swept over the horizon
     ds = stage.safety_distance
-    grown = geo.rectangle(ox, oy, opsi, ol + 2 * ds, ow + 2 * ds)
-    tube = geo.swept(grown, ov * uo[0] * config.prediction.horizon_s, ov * uo[1] * config.prediction.horizon_s)
-    x_crash = geo.first_entry(geo.minkowski_difference(tube, ego_fp), ue)
-    x_crash = math.inf if x_crash is None else x_crash
+    if ("x_crash", ds) not in memo:
+        grown = geo.rectangle(ox, oy, opsi, ol + 2 * ds, ow + 2 * ds)
+        tube = geo.swept(grown, ov * uo[0] * config.prediction.horizon_s, ov * uo[1] * config.prediction.horizon_s)
+        entry = geo.first_entry(geo.minkowski_difference(tube, ego_fp), ue)
+        memo["x_crash", ds] = math.inf if entry is None else entry
+    x_crash = memo["x_crash", ds]
 
     # x_stop from the present speed and brake level under the stage's plan
     x_stop = _stopping(stage, config, mu, ev, plant, t)
@@ -180,16 +187,16 @@ def evaluate_stage(stage: Stage, config: Configuration, mu: float, ego: tuple, o
     ttb_ok = ev > 0.0 and x_crash - x_stop <= 0.0
     accel_ok = a_now <= stage.accel_threshold
 
-    no_evade = False
-    if stage.use_tte:
+    if stage.use_tte and "no_evade" not in memo:
         # evasive offset 1/2 a tau^2 to either side, heading unchanged: the opponent's
         # displacement relative to the ego gains -(+-) 1/2 a tau^2 along the ego's left normal
         half = 0.5 * config.evasion.lat_accel_mps2
         left = (-ue[1], ue[0])
-        no_evade = all(
+        memo["no_evade"] = all(
             geo.first_entry(config_space, rel_v, (-side * half * left[0], -side * half * left[1]), config.prediction.horizon_s) is not None
             for side in (1.0, -1.0)
         )
+    no_evade = stage.use_tte and memo["no_evade"]
     ready = predicted and ttc_ok and ttb_ok and accel_ok and (no_evade or not stage.use_tte)
     return {
         "predicted": predicted,
@@ -420,14 +427,14 @@ def simulate_case(cases: CaseSet, i: int, config: Configuration, record: bool = 
         for stage in stages:
             known = known_v2x or ((config.pb.detect == "v2x+onboard") and known_onboard) if stage.name == "pb" else known_onboard
             ego_state, opp_state = (0.0, 0.0, epsi, v), (rx, ry, opsi, ov)
-            motions, memo = None, {}
-            if model != pm.CV:  # one set of motions per step, and per sensor delay with ctrv
-                window = stage.name if model == pm.CTRV else ""
+            motions = None
+            window = stage.name if model == pm.CTRV else ""  # one set of motions per step, per sensor delay with ctrv
+            if model != pm.CV:
                 if window not in step_motions:
                     step_motions[window] = _motions(model, stage, config, dt, k, n, s, epsi, v, a_now, kappa, ego_path,
                                                     opsi, ov, oa, opp_path, visible_v2x)
                 motions = step_motions[window]
-                memo = step_memo.setdefault(window, {})
+            memo = step_memo.setdefault(window, {})
             view = evaluate_stage(stage, config, mu, ego_state, opp_state, sizes, plant, tau, a_now, motions, memo) if known else None
             truth = view if view is not None else evaluate_stage(stage, config, mu, ego_state, opp_state, sizes, plant, tau,
                                                                  a_now, motions, memo)
