@@ -137,22 +137,24 @@ def hull_overlap(ego: tuple, first: tuple, second: tuple) -> np.ndarray:
     arithmetic of :func:`_corners` and ``cos``/``sin`` of the given headings, computed for all
     corners of a footprint in one array operation."""
     shape = np.broadcast(ego[0], ego[2], first[0], first[2], second[0], second[2]).shape
-    x, y = np.empty(shape + (12,)), np.empty(shape + (12,))  # the ego's corners, then the tube's
-    axes_x, axes_y = np.empty(shape + (18,)), np.empty(shape + (18,))
+    # points and axes on the first axis: the minima and maxima over them are element-wise
+    # operations on whole arrays (a reduction over a short last axis is many times slower)
+    x, y = np.empty((12,) + shape), np.empty((12,) + shape)  # the ego's corners, then the tube's
+    axes_x, axes_y = np.empty((18,) + shape), np.empty((18,) + shape)
+    signs = _CORNER_SIGNS.reshape((2, 4) + (1,) * len(shape))
     for part, (cx, cy, psi, half_length, half_width) in enumerate((ego, first, second)):
         c, s = np.cos(psi), np.sin(psi)
-        along, across = _CORNER_SIGNS[0] * np.asarray(half_length)[..., None], _CORNER_SIGNS[1] * np.asarray(half_width)[..., None]
-        c, s = np.asarray(c)[..., None], np.asarray(s)[..., None]
-        x[..., 4 * part:4 * part + 4] = np.asarray(cx)[..., None] + c * along - s * across
-        y[..., 4 * part:4 * part + 4] = np.asarray(cy)[..., None] + s * along + c * across
-        axes_x[..., 2 * part:2 * part + 2] = np.concatenate([c, -s], axis=-1)
-        axes_y[..., 2 * part:2 * part + 2] = np.concatenate([s, c], axis=-1)
-    axes_x[..., 6:] = -(y[..., _BRIDGE_TO] - y[..., _BRIDGE_FROM])
-    axes_y[..., 6:] = x[..., _BRIDGE_TO] - x[..., _BRIDGE_FROM]
-    projection = x[..., None, :] * axes_x[..., None] + y[..., None, :] * axes_y[..., None]  # (..., 18 axes, 12 points)
-    ego_p, tube_p = projection[..., :4], projection[..., 4:]
-    separated = (ego_p.max(axis=-1) < tube_p.min(axis=-1)) | (tube_p.max(axis=-1) < ego_p.min(axis=-1))
-    return ~separated.any(axis=-1)
+        along, across = signs[0] * np.asarray(half_length), signs[1] * np.asarray(half_width)
+        x[4 * part:4 * part + 4] = cx + c * along - s * across
+        y[4 * part:4 * part + 4] = cy + s * along + c * across
+        axes_x[2 * part], axes_x[2 * part + 1] = c, -s
+        axes_y[2 * part], axes_y[2 * part + 1] = s, c
+    axes_x[6:] = -(y[_BRIDGE_TO] - y[_BRIDGE_FROM])
+    axes_y[6:] = x[_BRIDGE_TO] - x[_BRIDGE_FROM]
+    projection = x[:, None] * axes_x[None] + y[:, None] * axes_y[None]  # (12 points, 18 axes, ...)
+    ego_p, tube_p = projection[:4], projection[4:]
+    separated = (ego_p.max(axis=0) < tube_p.min(axis=0)) | (tube_p.max(axis=0) < ego_p.min(axis=0))
+    return ~separated.any(axis=0)
 
 
 def x_crash(ego: Motion, opp: Motion, offset: tuple[float, float], sizes: tuple, safety_m: float, horizon_s: float) -> float:
