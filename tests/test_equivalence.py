@@ -4,7 +4,8 @@ Every comparison asks for the same avoided flag, the same activation step of eac
 same impact step, impact speeds within 1e-6 m/s, and the same causes (``cause``, ``cause_aeb``,
 ``cause_pb`` and every ``flag_*`` column). The same holds between a case and the same case
 moved by a rigid motion (rotated, translated up to 10 km, its clock shifted). The default run
-compares samples; the full sets run under ``@pytest.mark.slow``.
+compares samples (:func:`behaviour_sample`: a case of every kind of run the kernel finds); the
+full sets run under ``@pytest.mark.slow``.
 """
 
 from __future__ import annotations
@@ -93,11 +94,36 @@ def moved(cases: list, seed: int) -> list:
     return out
 
 
+def behaviour_sample(cases: CaseSet, config, spread: int = 8) -> CaseSet:
+    """A few cases of ``cases`` that between them show every behaviour the kernel finds there
+    with ``config``: for each kind of run (avoided or not, ``cause``, ``cause_aeb``,
+    ``cause_pb``, which stages fired) its shortest case, then for each cause flag set in some
+    run and in none of those, its shortest case, then ``spread`` cases evenly over the set.
+
+    The kernel runs the whole set in a fraction of a second; the reference then compares far
+    more kinds of run per second than on evenly spaced cases (on the default set with the
+    2-stage brake, 25 kinds against 7 in 40 evenly spaced cases)."""
+    outcomes = simulate_configurations(cases, [config], engine="kernel").reset_index(drop=True)
+    assert outcomes["case_id"].tolist() == list(cases.case_ids)
+    fired = outcomes[["t_aeb_s", "t_pb_s"]].notna()
+    kinds = outcomes[["avoided", "cause", "cause_aeb", "cause_pb"]].astype(object).fillna("-").join(fired)
+    by_length = np.argsort(cases.n_samples, kind="stable")
+    chosen: list[int] = []
+    for _, members in kinds.iloc[by_length].groupby(list(kinds.columns), sort=True, dropna=False):
+        chosen.append(int(members.index[0]))
+    for flag in (column for column in outcomes.columns if column.startswith("flag_")):
+        shown = outcomes[flag].to_numpy(dtype=bool)
+        if shown.any() and not shown[chosen].any():
+            chosen.append(int(next(i for i in by_length if shown[i])))
+    chosen += np.linspace(0, len(cases) - 1, spread).astype(int).tolist()
+    return cases.subset(np.unique(chosen))
+
+
 # -- the default case set -------------------------------------------------------------------------
 @pytest.mark.parametrize("name", list(SYSTEMS))
 def test_engines_equal_on_default_sample(default_cases, name):
-    sample = default_cases.subset(np.linspace(0, len(default_cases) - 1, 40).astype(int))
-    compare_engines(sample, configure(**SYSTEMS[name]))
+    config = configure(**SYSTEMS[name])
+    compare_engines(behaviour_sample(default_cases, config), config)
 
 
 @pytest.mark.slow
@@ -107,16 +133,23 @@ def test_engines_equal_on_whole_default_set(default_cases, name):
 
 
 # -- 300 varied cases -----------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def varied300_set(varied300) -> CaseSet:
+    return CaseSet.from_cases(varied300, strict=True)
+
+
 @pytest.mark.parametrize("name", list(SYSTEMS))
-def test_engines_equal_on_varied_sample(varied300, name):
-    outcomes = compare_engines(CaseSet.from_cases(varied300[::10], strict=True), configure(**SYSTEMS[name]))
+def test_engines_equal_on_varied_sample(varied300_set, name):
+    config = configure(**SYSTEMS[name])
+    outcomes = compare_engines(behaviour_sample(varied300_set, config), config)
     if name != "none":  # a real test: each fitted system avoids some and fails some
         assert 0 < outcomes["avoided"].sum() < len(outcomes)
 
 
 @pytest.mark.parametrize("name", list(VARIANTS))
-def test_engines_equal_with_options(varied300, name):
-    compare_engines(CaseSet.from_cases(varied300[1::15], strict=True), configure(**VARIANTS[name]))
+def test_engines_equal_with_options(varied300_set, name):
+    config = configure(**VARIANTS[name])
+    compare_engines(behaviour_sample(varied300_set, config), config)
 
 
 @pytest.mark.slow
