@@ -116,3 +116,51 @@ def test_matplotlib_settings_are_part_of_the_key():
     with matplotlib.rc_context({"font.size": 17}):
         assert drawing_cache.job_key(tripled, (1,)) != before
     assert drawing_cache.job_key(tripled, (1,)) == before
+
+
+def _frame():
+    import pandas as pd
+
+    return pd.DataFrame({
+        "x": [1.0, 2.0, float("nan")], "n": [1, 2, 3], "ok": [True, False, True],
+        "name": pd.array(["a", None, "c"], dtype="string"), "share": pd.array([0.5, None, 1.0], dtype="Float64"),
+        "hit": pd.array([True, None, False], dtype="boolean"), "cause": pd.Categorical(["fri", None, "ste"]),
+        "other": [("a", 1), None, {"k"}],
+    })
+
+
+def test_a_frame_is_keyed_by_its_values_not_by_how_pandas_lays_it_out():
+    import pandas as pd
+
+    frame = _frame()
+    relaid = pd.concat([frame[["x"]], frame.drop(columns="x")], axis=1)  # other blocks, equal frame
+    assert drawing_cache.job_key(tripled, (frame,)) == drawing_cache.job_key(tripled, (relaid,))
+    assert drawing_cache.job_key(tripled, (frame["name"],)) == drawing_cache.job_key(tripled, (relaid["name"],))
+
+
+@pytest.mark.parametrize("change", [
+    lambda f: f.assign(x=[1.0, 2.0, 3.0]), lambda f: f.assign(n=[1, 2, 4]), lambda f: f.assign(ok=[True, True, True]),
+    lambda f: f.assign(name=pd_array(["a", "", "c"], "string")), lambda f: f.assign(name=pd_array(["a", None, "d"], "string")),
+    lambda f: f.assign(share=pd_array([0.5, 0.0, 1.0], "Float64")), lambda f: f.assign(hit=pd_array([True, False, False], "boolean")),
+    lambda f: f.assign(cause=f["cause"].cat.as_ordered()), lambda f: f.assign(cause=f["cause"].cat.add_categories("ttc")),
+    lambda f: f.assign(other=[("a", 2), None, {"k"}]), lambda f: f.rename(columns={"x": "y"}), lambda f: f.set_axis([0, 1, 5]),
+    lambda f: f.iloc[:2],
+])
+def test_a_frame_with_other_values_has_another_key(change):
+    frame = _frame()
+    assert drawing_cache.job_key(tripled, (change(frame),)) != drawing_cache.job_key(tripled, (frame,))
+
+
+def pd_array(values, dtype):
+    import pandas as pd
+
+    return pd.array(values, dtype=dtype)
+
+
+def test_a_frame_of_strings_and_sets_has_one_key_in_every_process():
+    code = ("import pandas as pd; from precrash.report.drawing_cache import job_key; import os; "
+            "f = pd.DataFrame({'s': pd.array(['b', 'a', None, 'b'], dtype='string'), 'c': pd.Categorical(list('xyxz')), "
+            "'o': [{'fri', 'ste', 'ttc', 'det', 'ego_a', 'opp_a'}, None, 1, 'x']}); print(job_key(os.path.join, (f, f['s'], {'ttc', 'det'})))")
+    keys = {subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONHASHSEED": seed},
+                           capture_output=True, text=True, check=True).stdout.strip() for seed in ("1", "2")}
+    assert len(keys) == 1 and "None" not in keys

@@ -25,6 +25,7 @@ import hashlib
 import io
 import os
 import pickle
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -66,58 +67,81 @@ def code_fingerprint() -> str:
     return digest.hexdigest()
 
 
-#: pickle's implementation in Python: unlike the C one, its table of how each type is saved can be changed.
-_PythonPickler: Any = pickle._Pickler
+class _KeyPickler(pickle.Pickler):
+    """The C pickler, with the objects whose own pickle is not a function of their value
+    replaced by one that is (:meth:`persistent_id` sees every object before it is saved): sets
+    with their items sorted (a set's order follows the string hashes, which differ from one
+    process to the next), DataFrames and Series by the digest of their values (pandas' own pickle
+    holds how its blocks happen to be laid out: equal frames, other bytes)."""
+
+    def persistent_id(self, obj: Any) -> Any:
+        if isinstance(obj, (set, frozenset)):
+            try:
+                items = sorted(obj)
+            except TypeError:
+                items = sorted(obj, key=repr)
+            return (type(obj).__name__, items)
+        pd = sys.modules.get("pandas")  # a frame can only be here where pandas is imported
+        if pd is not None and isinstance(obj, pd.DataFrame):
+            return ("DataFrame", frame_digest(obj), dict(obj.attrs))
+        if pd is not None and isinstance(obj, pd.Series):
+            return ("Series", series_digest(obj))
+        return None
 
 
-class _KeyPickler(_PythonPickler):
-    """Pickles sets with their items sorted: a set's order follows the string hashes, which
-    differ from one process to the next, and equal arguments must give equal keys."""
-
-    dispatch = _PythonPickler.dispatch.copy()
-
-    def _save_set(self, obj: set | frozenset) -> None:
-        try:
-            items = sorted(obj)
-        except TypeError:
-            items = sorted(obj, key=repr)
-        self.save_reduce(type(obj), (items,), obj=obj)
-
-    def _save_frame(self, frame: Any) -> None:
-        """A DataFrame as the digest of its columns' names, dtypes and values: not pandas' own
-        pickle, which holds how its blocks happen to be laid out (equal frames, other bytes)."""
-        digest = hashlib.sha256(_column_bytes(frame.index))
-        for i, name in enumerate(frame.columns):
-            digest.update(_column_bytes(frame.iloc[:, i], name))
-        self.save(("DataFrame", digest.digest(), dict(frame.attrs)))
-
-    def _save_series(self, series: Any) -> None:
-        self.save(("Series", hashlib.sha256(_column_bytes(series.index) + _column_bytes(series, series.name)).digest()))
-
-    dispatch[set] = dispatch[frozenset] = _save_set
+def frame_digest(frame: Any) -> bytes:
+    """SHA-256 of a DataFrame's index, column names and each column's dtype and values."""
+    digest = hashlib.sha256(_column_bytes(frame.index))
+    digest.update(_column_bytes(frame.columns))
+    for _, column in frame.items():
+        digest.update(_column_bytes(column))
+    return digest.digest()
 
 
-def _column_bytes(column: Any, name: Any = None) -> bytes:
-    """A column's (or an index's) name, dtype and values as bytes: a NumPy column's raw values,
-    a categorical's codes and labels, any other column's values pickled (by the C pickler)."""
-    import pandas as pd
+def series_digest(series: Any) -> bytes:
+    """SHA-256 of a Series' name, index, dtype and values."""
+    digest = hashlib.sha256(str(series.name).encode())
+    digest.update(_column_bytes(series.index))
+    digest.update(_column_bytes(series))
+    return digest.digest()
 
-    header = pickle.dumps((str(name), str(column.dtype), len(column)), protocol=5)
-    if isinstance(column.dtype, pd.CategoricalDtype):
-        categorical = column.array  # of a Series or an index alike
-        values = np.asarray(categorical.codes).tobytes() + pickle.dumps(list(categorical.categories), protocol=5)
-    elif isinstance(column.dtype, np.dtype) and column.dtype != object:
-        values = np.ascontiguousarray(column.to_numpy()).tobytes()
-    else:  # strings, nullable booleans and floats (pd.NA), objects
-        values = pickle.dumps(column.to_numpy(dtype=object).tolist(), protocol=5)
+
+def _column_bytes(column: Any) -> bytes:
+    """A column's (or an index's) dtype, length and values as bytes, each part of a fixed length
+    or self-delimiting, so that other values give other bytes."""
+    values, kind = _values_bytes(column)
+    header = pickle.dumps((str(column.dtype), kind, len(column)), protocol=5)
     return header + len(values).to_bytes(8, "little") + values
 
 
-def _register_pandas() -> None:
+def _values_bytes(column: Any) -> tuple[bytes, str]:
+    """A column's values as bytes, and how they were made (part of the header): a NumPy column's
+    raw values; a categorical's codes and labels; a nullable column's values with 0 for a missing
+    one, then its mask; a string column's codes (-1: missing) and distinct strings
+    (:func:`pandas.factorize`: far quicker than making a Python string of each value); any other
+    column's values pickled (:func:`_key_pickle`: sets sorted)."""
     import pandas as pd
 
-    _KeyPickler.dispatch[pd.DataFrame] = _KeyPickler._save_frame
-    _KeyPickler.dispatch[pd.Series] = _KeyPickler._save_series
+    dtype, array = column.dtype, column.array  # of a Series or an index alike
+    if isinstance(dtype, pd.CategoricalDtype):
+        codes = np.asarray(array.codes)
+        return codes.tobytes() + _key_pickle(array.categories.tolist()), f"categorical {codes.dtype} {dtype.ordered}"
+    if isinstance(dtype, np.dtype) and dtype.kind != "O":
+        return np.ascontiguousarray(column.to_numpy()).tobytes(), "numpy"
+    if isinstance(array, (pd.arrays.BooleanArray, pd.arrays.IntegerArray, pd.arrays.FloatingArray)):
+        values = array.to_numpy(dtype=dtype.numpy_dtype, na_value=0)
+        return values.tobytes() + np.asarray(array.isna()).tobytes(), "masked"
+    if isinstance(dtype, pd.StringDtype):
+        codes, uniques = pd.factorize(array)
+        return codes.astype(np.int64).tobytes() + _key_pickle(uniques.tolist()), "factorized"
+    return _key_pickle(column.to_numpy(dtype=object).tolist()), "pickled"
+
+
+def _key_pickle(value: Any) -> bytes:
+    """``value`` pickled by :class:`_KeyPickler` (equal values, equal bytes, in every process)."""
+    buffer = io.BytesIO()
+    _KeyPickler(buffer, protocol=5).dump(value)
+    return buffer.getvalue()
 
 
 def job_key(function: Callable[..., Any], args: tuple) -> str | None:
@@ -127,13 +151,10 @@ def job_key(function: Callable[..., Any], args: tuple) -> str | None:
     digest = hashlib.sha256(code_fingerprint().encode())
     digest.update(repr(sorted(matplotlib.rcParams.items())).encode())  # a matplotlibrc of the user's, or settings made here
     digest.update(f"{function.__module__}.{function.__qualname__}".encode())
-    _register_pandas()
-    buffer = io.BytesIO()
     try:
-        _KeyPickler(buffer, protocol=5).dump(args)
+        digest.update(_key_pickle(args))
     except Exception:  # noqa: BLE001  (anything unpicklable is drawn, not cached)
         return None
-    digest.update(buffer.getbuffer())
     return digest.hexdigest()
 
 
