@@ -21,6 +21,7 @@ Two steps, so that both engines feed the same classification:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -113,7 +114,7 @@ def classify_outcomes(outcomes: pd.DataFrame, config: Configuration, mu: np.ndar
     """
     crashed = ~outcomes["avoided"].to_numpy(dtype=bool)
     n = len(outcomes)
-    frame = pd.DataFrame(index=outcomes.index)
+    columns: dict[str, Any] = {}  # made first, the frame once: a column at a time costs more than the classification
     keys: dict[str, np.ndarray] = {}
     for stage, fitted in (("aeb", config.has_aeb), ("pb", config.has_pb)):
         column = np.full(n, None, dtype=object)
@@ -124,8 +125,8 @@ def classify_outcomes(outcomes: pd.DataFrame, config: Configuration, mu: np.ndar
             column[crashed] = primary[crashed]
             keys[stage] = primary
         for flag in FLAGS:
-            frame[f"flag_{stage}_{flag}"] = crashed & flags[flag] if flag in flags else np.zeros(n, dtype=bool)
-        frame[f"cause_{stage}"] = pd.Categorical(column, dtype=STAGE_CAUSE_DTYPE)
+            columns[f"flag_{stage}_{flag}"] = crashed & flags[flag] if flag in flags else np.zeros(n, dtype=bool)
+        columns[f"cause_{stage}"] = pd.Categorical(column, dtype=STAGE_CAUSE_DTYPE)
     cause = np.full(n, None, dtype=object)
     if not keys:
         cause[crashed] = NO_SYSTEM_KEY
@@ -133,5 +134,6 @@ def classify_outcomes(outcomes: pd.DataFrame, config: Configuration, mu: np.ndar
         cause[crashed] = [pair_key(a, b) for a, b in zip(keys["aeb"][crashed], keys["pb"][crashed])]
     else:
         cause[crashed] = next(iter(keys.values()))[crashed]
-    frame.insert(0, "cause", pd.Categorical(cause, dtype=CAUSE_DTYPE))
-    return frame[["cause", "cause_aeb", "cause_pb"] + [f"flag_{stage}_{flag}" for stage in ("aeb", "pb") for flag in FLAGS]]
+    columns["cause"] = pd.Categorical(cause, dtype=CAUSE_DTYPE)
+    order = ["cause", "cause_aeb", "cause_pb"] + [f"flag_{stage}_{flag}" for stage in ("aeb", "pb") for flag in FLAGS]
+    return pd.DataFrame({name: columns[name] for name in order}, index=outcomes.index)
