@@ -12,8 +12,10 @@ from __future__ import annotations
 import io
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from matplotlib.figure import Figure
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: File formats :func:`save_figure` and :func:`figure_bytes` write.
 FORMATS = ("png", "svg", "pdf")
@@ -22,6 +24,15 @@ _METADATA = {"png": {"Software": None}, "svg": {"Date": None, "Creator": None}, 
 #: zlib level of PNG files: 3 encodes the report's figures and pictures in about 60 % of the time
 #: of Pillow's default 6, for files about 9 % larger (the same pixels).
 PNG_COMPRESS_LEVEL = 3
+
+
+def new_figure(**options: Any) -> Figure:
+    """A matplotlib ``Figure(**options)`` (``figsize`` in inches). matplotlib's figure machinery
+    is imported here, on first use, so that a process that only hands figures to a drawing pool
+    (the study's main process) does not load it (about 0.4 s)."""
+    from matplotlib.figure import Figure
+
+    return Figure(**options)
 
 
 def figure_bytes(figure: Figure, fmt: str = "png", dpi: int = 110, *, salt: str = "precrash", svg_text: bool = True) -> bytes:

@@ -22,13 +22,12 @@ from __future__ import annotations
 
 import html
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
-from matplotlib.artist import Artist
-from matplotlib.figure import Figure
 
-from ..figure_files import figure_formats_bytes
+from ..figure_files import figure_formats_bytes, new_figure
 from ..files import write_atomic
 from ..injury.benefit import yearly_benefit
 from ..injury.bootstrap import DEFAULT_N_BOOT, DEFAULT_SEED
@@ -37,6 +36,10 @@ from ..injury.risk import SEVERITIES, default_registry
 from ..schema import INJURY_COLUMNS
 from ..study.casespec import study_cases
 from .figures import save_figures
+
+if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn (figure_files.new_figure)
+    from matplotlib.artist import Artist
+    from matplotlib.figure import Figure
 
 SECTION_ID = "benefit"
 SECTION_TITLE = "Benefit in persons per year"
@@ -126,7 +129,7 @@ def _figure_rows(table: pd.DataFrame, baseline: int) -> pd.DataFrame:
 def benefit_figure(table: pd.DataFrame, baseline: int) -> Figure:
     """Deaths spared a year and the avoided share per configuration, with 95 % intervals."""
     rows = _figure_rows(table, baseline)
-    figure = Figure(figsize=(10.0, 0.32 * len(rows) + 1.6))
+    figure = new_figure(figsize=(10.0, 0.32 * len(rows) + 1.6))
     left, right = figure.subplots(1, 2, sharey=True)
     y = np.arange(len(rows))[::-1]
     for axes, value, unit, colour in ((left, MEASURE + "_spared", 1.0, "#1f4e79"), (right, "avoided_share", 100.0, "#c05a00")):
@@ -154,7 +157,7 @@ def risk_curve_figure(runs: pd.DataFrame, baseline: int) -> Figure:
     (without a system and with the paper's figure configurations), and the cyclists' delta-v
     (no registered function)."""
     registry = default_registry()
-    figure = Figure(figsize=(10.0, 4.6))
+    figure = new_figure(figsize=(10.0, 4.6))
     occupants, cyclists = figure.subplots(1, 2)
     handles: dict[str, Artist] = {}
     groups = [("none", runs[runs["config"] == baseline])]

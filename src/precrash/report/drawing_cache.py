@@ -139,17 +139,31 @@ def _values_bytes(column: Any) -> tuple[bytes, str]:
 
 def _key_pickle(value: Any) -> bytes:
     """``value`` pickled by :class:`_KeyPickler` (equal values, equal bytes, in every process)."""
+    if type(value) is list and all(type(item) is str for item in value):
+        # a categorical's labels, a frame's column names: nothing for persistent_id to replace,
+        # and pickle's own bytes are the same without its call for each item
+        return pickle.dumps(value, protocol=5)
     buffer = io.BytesIO()
     _KeyPickler(buffer, protocol=5).dump(value)
     return buffer.getvalue()
 
 
-def job_key(function: Callable[..., Any], args: tuple) -> str | None:
-    """The key of ``function(*args)``, or None when its arguments cannot be pickled."""
+def _rc_settings() -> str:
+    """matplotlib's settings (a matplotlibrc of the user's, or settings made here) as text.
+
+    Read from the dict under ``rcParams``: the mapping's own iteration and look-up run Python
+    code for each of its ~300 entries (4 ms a job), and looking up ``backend`` resolves it
+    (imports pyplot, about 0.4 s in a process that draws nothing). The backend is left out:
+    drawings are made on each figure's own canvas, whichever backend pyplot would pick."""
     import matplotlib
 
+    return repr(sorted((name, value) for name, value in dict.items(matplotlib.rcParams) if name != "backend"))
+
+
+def job_key(function: Callable[..., Any], args: tuple) -> str | None:
+    """The key of ``function(*args)``, or None when its arguments cannot be pickled."""
     digest = hashlib.sha256(code_fingerprint().encode())
-    digest.update(repr(sorted(matplotlib.rcParams.items())).encode())  # a matplotlibrc of the user's, or settings made here
+    digest.update(_rc_settings().encode())
     digest.update(f"{function.__module__}.{function.__qualname__}".encode())
     try:
         digest.update(_key_pickle(args))

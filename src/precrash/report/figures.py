@@ -24,13 +24,13 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 
 from ..analysis.metrics import share
-from ..figure_files import figure_formats_bytes, save_figure_formats
+from ..figure_files import figure_formats_bytes, new_figure, save_figure_formats
 from ..vocabulary import (
     AVOIDED,
     AVOIDED_COLOUR,
@@ -43,6 +43,9 @@ from ..vocabulary import (
     cause_label,
 )
 from .tables import CAUSE_COLUMNS, OTHER, STAGE_OF, TTC, TWO_STAGE_PAIRS, cause_labels, configurations
+
+if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn (figure_files.new_figure)
+    from matplotlib.figure import Figure
 
 LABELS = CAUSE_LABELS
 #: Colours of the paper's figures (RGB 0-255), per displayed category.
@@ -130,7 +133,7 @@ def cause_chart(rows: pd.DataFrame, title: str | None = None) -> Figure:
     data = cause_bands(rows)
     flags = flag_shares(rows)
     x = {c: i for i, c in enumerate(data.categories)}
-    figure = Figure(figsize=(9.0, 3.6), layout="constrained")
+    figure = new_figure(figsize=(9.0, 3.6), layout="constrained")
     causes_axes, flags_axes = figure.subplots(1, 2, width_ratios=[3.2, 1] if flags else [1, 0.01])
     width = 0.8
     causes_axes.bar(range(len(x)), [100] * len(x), width=width, color="0.5", alpha=0.25, zorder=0)
@@ -182,7 +185,7 @@ def avoidance_vs_ttc(outcomes: pd.DataFrame) -> Figure:
     """Avoided share against the V2X TTC threshold, per system and sensor set (plain configurations)."""
     configs = configurations(outcomes)
     plain = configs[configs["variant"] == ""]
-    figure = Figure(figsize=(6.4, 4.6), layout="constrained")
+    figure = new_figure(figsize=(6.4, 4.6), layout="constrained")
     axes = figure.add_subplot()
     ttcs = sorted(plain[TTC].dropna().astype(float).unique())
     span = (min(ttcs) - 0.1, max(ttcs) + 0.1) if ttcs else (0.9, 2.1)
@@ -219,7 +222,7 @@ def avoidance_along_axis(outcomes: pd.DataFrame, axis: str, parameters: tuple[st
     systems = [s for s in ("none", "aeb", "v2x", "two-stage") if any(g.system == s for g in analysis.groups)]
     numeric = all(isinstance(v, (int, float, np.number)) and not isinstance(v, (bool, np.bool_)) for v in analysis.values)
     positions = {v: (float(v) if numeric else i) for i, v in enumerate(analysis.values)}  # choices: evenly, in order
-    figure = Figure(figsize=(4.2 * len(systems), 3.9), layout="constrained")
+    figure = new_figure(figsize=(4.2 * len(systems), 3.9), layout="constrained")
     axes_list = figure.subplots(1, len(systems), sharey=True, squeeze=False)[0]
     for axes, system in zip(axes_list, systems):
         groups = [g for g in analysis.groups if g.system == system]
@@ -262,7 +265,7 @@ def impact_speed(outcomes: pd.DataFrame) -> Figure:
     """Cumulative distributions of the ego impact speed without and with each system."""
     configs = configurations(outcomes)
     systems = [s for s in ("aeb", "v2x", "two-stage") if s in set(configs["system"])]
-    figure = Figure(figsize=(4.0 * max(1, len(systems)), 3.6), layout="constrained")
+    figure = new_figure(figsize=(4.0 * max(1, len(systems)), 3.6), layout="constrained")
     axes_list = figure.subplots(1, max(1, len(systems)), sharey=True, squeeze=False)[0]
     for axes, system in zip(axes_list, systems):
         mine = configs[configs["system"] == system]
@@ -302,7 +305,7 @@ def slug(text: str) -> str:
 
 
 #: A figure to draw: (function, its arguments); module-level functions, so that a process pool can draw it.
-FigureJob = tuple[Callable[..., Figure], tuple]
+FigureJob = tuple[Callable[..., "Figure"], tuple]
 
 
 def figure_jobs(outcomes: pd.DataFrame, parameters: tuple[str, ...] = ()) -> dict[str, FigureJob]:

@@ -20,15 +20,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..analysis.story import representatives  # noqa: F401  (docs/make_pictures.py picks with it)
-from ..figure_files import figure_bytes
 from ..files import write_atomic
 from ..systems.brakes import Configuration
 from ..vocabulary import cause_label
-from .case_page import case_page
-from .case_plot import FIGURE_FORMATS, story_figure
 from .case_story import SYSTEM_TITLES, GalleryChoice
 
 _MIME = {"png": "image/png", "svg": "image/svg+xml"}
+#: File formats of the pictures (:data:`precrash.report.case_plot.FIGURE_FORMATS`, which imports
+#: matplotlib: the process that only hands pictures to a drawing pool does not load it).
+FIGURE_FORMATS = tuple(_MIME)
 
 
 @dataclass(frozen=True)
@@ -102,6 +102,10 @@ def configuration_title(config: Configuration) -> str:
 def draw_picture(story, fmt: str, dpi: int, page: bool) -> tuple[bytes, bytes | None]:
     """One case's picture (``fmt`` bytes at ``dpi``) and, with ``page``, its animated page (UTF-8
     HTML); a drawing job (:mod:`precrash.report.drawing`)."""
+    from ..figure_files import figure_bytes
+    from .case_page import case_page
+    from .case_plot import story_figure
+
     image = figure_bytes(story_figure(story), fmt, dpi=dpi)
     return image, case_page(story).encode("utf-8") if page else None
 
