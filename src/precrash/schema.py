@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
 import pandas as pd
 
 from .vocabulary import ALL_CAUSE_KEYS, CAUSE_KEYS, SENSOR_SET_LABELS, SYSTEM_LABELS
@@ -127,6 +128,19 @@ def conform(frame: pd.DataFrame) -> pd.DataFrame:
         if str(out[name].dtype) != str(dtype) or isinstance(dtype, pd.CategoricalDtype):
             out[name] = out[name].astype(dtype)
     return out
+
+
+def config_rows(outcomes: pd.DataFrame, config: int) -> pd.DataFrame:
+    """The rows of configuration ``config`` (``outcomes["config"] == config``), in their order.
+
+    A study's outcome table is sorted by configuration: there the rows are one slice, found by
+    bisection, which takes about a sixth of the time of a boolean mask over every column (a
+    report selects a configuration's rows some 100 times); any other table is masked."""
+    values = outcomes["config"].to_numpy()
+    if values.dtype.kind in "iu" and bool((values[1:] >= values[:-1]).all()):
+        start, stop = np.searchsorted(values, config, side="left"), np.searchsorted(values, config, side="right")
+        return outcomes.iloc[start:stop]
+    return outcomes[outcomes["config"] == config]
 
 
 def setting_dtype(kind: type) -> str:

@@ -217,11 +217,13 @@ def sensor_view(cases: CaseSet, i: int, config: Configuration, signals: dict[str
         lines = shapely.linestrings(np.stack([mount, target], axis=1))
         obstacles = shapely.union_all(polygons)
         blocked = shapely.intersects(lines, obstacles)
-        for k in np.flatnonzero(blocked):
-            points = shapely.get_coordinates(shapely.intersection(lines[k], obstacles))
-            if points.shape[0]:
-                nearest = np.argmin(np.hypot(points[:, 0] - mount[k, 0], points[:, 1] - mount[k, 1]))
-                block_point[k] = points[nearest]
+        hits = np.flatnonzero(blocked)
+        # every blocked line of sight cut in one call (a call per step took most of the story's time)
+        points, owner = shapely.get_coordinates(shapely.intersection(lines[hits], obstacles), return_index=True)
+        for k, crossing in zip(hits, np.split(points, np.cumsum(np.bincount(owner, minlength=hits.size))[:-1])):
+            if crossing.shape[0]:
+                nearest = np.argmin(np.hypot(crossing[:, 0] - mount[k, 0], crossing[:, 1] - mount[k, 1]))
+                block_point[k] = crossing[nearest]
     return SensorView(mount, target, ego_antenna, opp_antenna, in_cone, np.asarray(blocked, dtype=bool), block_point)
 
 

@@ -209,6 +209,7 @@ def yearly_benefit(cases: pd.DataFrame, baseline_config, n_boot: int = DEFAULT_N
     order = base.index.to_numpy()
     weights = base["weight"].to_numpy(float)
     boot = CaseBootstrap.create(len(order), n_boot, seed)
+    weight_totals = boot.totals(weights)  # the avoided shares' denominators, shared by every configuration
     # per-case weighted vectors, bootstrapped in one product
     rows: list[dict] = []
     columns: list[np.ndarray] = []
@@ -222,7 +223,8 @@ def yearly_benefit(cases: pd.DataFrame, baseline_config, n_boot: int = DEFAULT_N
             g = g.loc[order]
         row = {"config": config, "n_cases": len(order), "weight_total": float(weights.sum())}
         avoided = g["avoided"].to_numpy(bool)
-        row["avoided_share"], row["avoided_share_lo"], row["avoided_share_hi"] = weighted_share(avoided, weights, boot, level)
+        share = weighted_share(avoided, weights, boot, level, weight_totals=weight_totals)
+        row["avoided_share"], row["avoided_share_lo"], row["avoided_share_hi"] = share
         row["avoided_per_year"] = float(weights[avoided].sum())
         columns.append(np.where(avoided, weights, 0.0))
         targets.append((len(rows), "avoided_per_year"))

@@ -69,13 +69,17 @@ def weighted_total(values, weights, boot: CaseBootstrap, level: float = LEVEL_95
     return float(wx.sum()), *percentile_interval(boot.totals(wx), level)
 
 
-def weighted_share(mask, weights, boot: CaseBootstrap, level: float = LEVEL_95) -> tuple[float, float, float]:
-    """sum(w [mask]) / sum(w) with its bootstrap interval: (estimate, lo, hi), in 0..1."""
+def weighted_share(mask, weights, boot: CaseBootstrap, level: float = LEVEL_95, *,
+                   weight_totals: np.ndarray | None = None) -> tuple[float, float, float]:
+    """sum(w [mask]) / sum(w) with its bootstrap interval: (estimate, lo, hi), in 0..1.
+
+    ``weight_totals``: ``boot.totals(weights)``, where the caller has it already (the same for
+    every configuration of a study; each product is 2000 x n multiply-adds)."""
     w = np.asarray(weights, dtype=np.float64)
     m = np.asarray(mask, dtype=bool)
     total = w.sum()
     estimate = float(w[m].sum() / total) if total > 0 else float("nan")
-    den = boot.totals(w)
+    den = boot.totals(w) if weight_totals is None else weight_totals
     num = boot.totals(np.where(m, w, 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = num / den

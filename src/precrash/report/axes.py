@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ..schema import config_rows
 from .tables import (
     AVOIDED,
     CAUSE_COLUMNS,
@@ -161,17 +162,13 @@ def _short(axis: str) -> str:
     return _SHORT_NAMES.get(axis, axis)
 
 
-def _rows(outcomes: pd.DataFrame, config: int) -> pd.DataFrame:
-    return outcomes[outcomes["config"] == config]
-
-
 def avoided_by_axis(outcomes: pd.DataFrame, analysis: AxisAnalysis) -> Table:
     """Avoided share per group (rows) and value of the axis (columns)."""
     records = []
     columns = [format_value(v) for v in analysis.values]
     for group in analysis.groups:
         for value, config in group.configs.items():
-            rows = _rows(outcomes, config)
+            rows = config_rows(outcomes, config)
             records.append(_cell(group.label, format_value(value), "share", config,
                                  rows["avoided"].to_numpy(dtype=bool), rows["weight"].to_numpy()))
     return Table(
@@ -196,7 +193,7 @@ def causes_by_axis(outcomes: pd.DataFrame, analysis: AxisAnalysis, system: str) 
     records, order = [], []
     for group in groups:
         for value, config in group.configs.items():
-            rows = _rows(outcomes, config)
+            rows = config_rows(outcomes, config)
             row = f"{group.label}; {_short(analysis.axis)} {format_value(value)}"
             order.append(row)
             weights = rows["weight"].to_numpy()

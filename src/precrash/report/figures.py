@@ -31,6 +31,7 @@ import pandas as pd
 
 from ..analysis.metrics import share
 from ..figure_files import figure_formats_bytes, new_figure, save_figure_formats
+from ..schema import config_rows
 from ..vocabulary import (
     AVOIDED,
     AVOIDED_COLOUR,
@@ -252,7 +253,7 @@ def avoidance_along_axis(outcomes: pd.DataFrame, axis: str, parameters: tuple[st
 
 
 def _avoided_share(outcomes: pd.DataFrame, config: int):
-    rows = outcomes[outcomes["config"] == config]
+    rows = config_rows(outcomes, config)
     return share(rows["avoided"].to_numpy(dtype=bool), rows["weight"].to_numpy())
 
 
@@ -276,14 +277,14 @@ def impact_speed(outcomes: pd.DataFrame) -> Figure:
         if len(mine) > MAX_LINES:
             title += f" (first {MAX_LINES} of {len(mine)} configurations)"
             mine = mine.iloc[:MAX_LINES]
-        first = outcomes[outcomes["config"] == mine["config"].iloc[0]]
+        first = config_rows(outcomes, mine["config"].iloc[0])
         axes.step(*_ecdf(first["ego_speed_at_tc_mps"].to_numpy() * KMH_PER_MPS), where="post", color="black",
                   linewidth=1.6, zorder=1, label="without system (recorded)")
         # Curves may coincide over long stretches (a variant that changes only fast cases): the
         # earlier ones are drawn wider and underneath, each with its own dash pattern.
         count = len(mine)
         for i, config in enumerate(mine.itertuples(index=False)):
-            rows = outcomes[outcomes["config"] == config.config]
+            rows = config_rows(outcomes, config.config)
             speeds = np.where(rows["avoided"].to_numpy(dtype=bool), 0.0, rows["ego_impact_speed_mps"].to_numpy()) * KMH_PER_MPS
             name = config.label.removeprefix(f"{SYSTEM_LABELS[system]} {SENSOR_SET_LABELS[sensor_set]}").strip(" ,()")
             axes.step(*_ecdf(speeds), where="post", color=CURVE_COLOURS[i % len(CURVE_COLOURS)],
@@ -327,7 +328,7 @@ def figure_jobs(outcomes: pd.DataFrame, parameters: tuple[str, ...] = ()) -> dic
     for analysis in axis_analyses(outcomes, list(parameters)):
         jobs[f"along-{slug(analysis.axis)}"] = (avoidance_along_axis, (outcomes, analysis.axis, tuple(parameters)))
     for config in configs.itertuples(index=False):
-        rows = outcomes[outcomes["config"] == config.config]
+        rows = config_rows(outcomes, config.config)
         jobs[f"causes-{slug(config.label)}"] = (cause_chart, (rows, config.label))
     return jobs
 

@@ -21,6 +21,7 @@ import pandas as pd
 
 from ..analysis.metrics import share
 from ..analysis.paper_results import config_key, paper_results, quantity_masks
+from ..schema import config_rows
 from .tables import SENSOR_SET_LABELS, SYSTEM_LABELS, TTC, configurations, write_markdown_and_csv
 
 NAME = "paper_comparison"
@@ -156,7 +157,7 @@ def paper_comparison(outcomes: pd.DataFrame, *, calibrated: bool) -> PaperCompar
         if config is not None:
             groups.setdefault(config, []).append(result)
     for config, results in groups.items():
-        rows = outcomes[outcomes["config"] == config].reset_index(drop=True)
+        rows = config_rows(outcomes, config).reset_index(drop=True)
         masks = quantity_masks(rows, results[0].system, [r.quantity for r in results])
         for r in results:
             s = share(masks[r.quantity])

@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from ..analysis.metrics import share
+from ..schema import config_rows
 from ..systems.sensors import SENSOR_SETS
 from ..vocabulary import AVOIDED, CAUSE_LABELS, SENSOR_SET_LABELS, SYSTEM_LABELS, cause_label
 
@@ -194,10 +195,6 @@ def _ttc_label(value: float) -> str:
     return f"{value:g} s"
 
 
-def _rows_of(outcomes: pd.DataFrame, config: int) -> pd.DataFrame:
-    return outcomes[outcomes["config"] == config]
-
-
 def _long(records: list[dict]) -> pd.DataFrame:
     columns = ["row", "column", "kind", "config", *SHARE_FIELDS]
     return pd.DataFrame(records, columns=columns)
@@ -259,7 +256,7 @@ def overall_table(outcomes: pd.DataFrame) -> Table | None:
             column += f", {_ttc_label(config[TTC])}"
         if column not in columns:
             columns.append(column)
-        rows = _rows_of(outcomes, config.config)
+        rows = config_rows(outcomes, config.config)
         row = SENSOR_SET_LABELS[config.sensor_set]
         records.append(_cell(row, column, "share", config.config, rows["avoided"].to_numpy(dtype=bool), rows["weight"].to_numpy()))
     present = set(plain["sensor_set"])
@@ -284,7 +281,7 @@ def other_configurations_table(outcomes: pd.DataFrame) -> Table | None:
         return None
     records = []
     for _, config in variants.iterrows():
-        rows = _rows_of(outcomes, config.config)
+        rows = config_rows(outcomes, config.config)
         records.append(_cell(config.label, AVOIDED, "share", config.config, rows["avoided"].to_numpy(dtype=bool), rows["weight"].to_numpy()))
     return Table(
         name="other_configurations",
@@ -312,7 +309,7 @@ def _single_stage_table(outcomes, selected: pd.DataFrame, name, title, row_heade
         return None
     records, rows_order = [], []
     for _, config in selected.iterrows():
-        rows = _rows_of(outcomes, config.config)
+        rows = config_rows(outcomes, config.config)
         row = row_of(config)
         rows_order.append(row)
         weights = rows["weight"].to_numpy()
@@ -373,7 +370,7 @@ def two_stage_causes_table(outcomes: pd.DataFrame) -> Table | None:
     pairs = largest_pairs(outcomes, configs)
     records, rows_order = [], []
     for _, config in configs.iterrows():
-        rows = _rows_of(outcomes, config.config)
+        rows = config_rows(outcomes, config.config)
         row = _ttc_label(config[TTC])
         rows_order.append(row)
         weights = rows["weight"].to_numpy()
@@ -416,7 +413,7 @@ def summary_table(outcomes: pd.DataFrame, parameters: list[str] | None = None) -
     parameters = [p for p in (parameters or []) if p in outcomes.columns]
     records = []
     for _, config in configurations(outcomes).iterrows():
-        rows = _rows_of(outcomes, config.config)
+        rows = config_rows(outcomes, config.config)
         avoided = rows["avoided"].to_numpy(dtype=bool)
         s = share(avoided, rows["weight"].to_numpy())
         crashed = rows[~avoided]
