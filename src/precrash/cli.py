@@ -6,6 +6,8 @@ no traceback. Sub-commands live in small functions here and call the Python API.
 
 from __future__ import annotations
 
+import atexit
+import gc
 import logging
 import sys
 from collections.abc import Sequence
@@ -514,7 +516,15 @@ def main(argv: list[str] | None = None) -> None:
 
     Usage errors are click's (usage line and message, exit code 2); precrash's own errors are
     one line ``error: ...`` with exit code 2.
+
+    Run on the process's own command line (``argv`` None: the script, ``python -m precrash``),
+    the process ends with the command: its objects are frozen at exit (:func:`gc.freeze`), so
+    that the interpreter's collections while it shuts down do not walk every object the command
+    made (numba's type registry, the study's frames: 0.3 of 0.4 s after a study run). Files and
+    child processes are closed by their own code and exit handlers, the streams by the interpreter.
     """
+    if argv is None:
+        atexit.register(gc.freeze)
     try:
         app(args=argv, prog_name="precrash")
     except PrecrashError as error:
