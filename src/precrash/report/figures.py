@@ -121,6 +121,14 @@ def flag_shares(rows: pd.DataFrame) -> dict[str, dict[str, float]]:
     return {stage: {label: 100.0 * float(rows[f"flag_{stage}_{key}"].mean()) for key, label in SECONDARY} for stage in stages}
 
 
+def cause_chart_columns(rows: pd.DataFrame) -> pd.DataFrame:
+    """The columns of a configuration's rows that :func:`cause_chart` reads: its drawing job
+    gets these alone, so that the drawing cache's key digests (and a pool pickles) a few columns
+    instead of all ~60 (a fifth of the time)."""
+    flags = [f"flag_{stage}_{key}" for stage in ("aeb", "pb") for key, _ in SECONDARY]
+    return rows[[c for c in ("system", "cause", "avoided", *flags) if c in rows.columns]]
+
+
 def _colour_of(category: str):
     first = category.split(" & ")[0].removesuffix(" x2")
     return _rgb(COLOURS.get(category, COLOURS.get(first, (127, 127, 127))))
@@ -329,7 +337,7 @@ def figure_jobs(outcomes: pd.DataFrame, parameters: tuple[str, ...] = ()) -> dic
         jobs[f"along-{slug(analysis.axis)}"] = (avoidance_along_axis, (outcomes, analysis.axis, tuple(parameters)))
     for config in configs.itertuples(index=False):
         rows = config_rows(outcomes, config.config)
-        jobs[f"causes-{slug(config.label)}"] = (cause_chart, (rows, config.label))
+        jobs[f"causes-{slug(config.label)}"] = (cause_chart, (cause_chart_columns(rows), config.label))
     return jobs
 
 
