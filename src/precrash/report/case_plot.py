@@ -655,6 +655,3 @@ def story_of(cases, case_id: str, system: str = "two-stage", sensor_set: str = "
         cases = CaseSet.from_cases(cases.cases, dt=config.plant.dt_s, rejected=cases.rejected)
     return case_story(cases, str(case_id), config)
 
-
-#: File formats the case pictures are offered in (the gallery's choice).
-FIGURE_FORMATS = ("png", "svg")

@@ -26,8 +26,8 @@ from ..vocabulary import cause_label
 from .case_story import SYSTEM_TITLES, GalleryChoice
 
 _MIME = {"png": "image/png", "svg": "image/svg+xml"}
-#: File formats of the pictures (:data:`precrash.report.case_plot.FIGURE_FORMATS`, which imports
-#: matplotlib: the process that only hands pictures to a drawing pool does not load it).
+#: File formats the case pictures are offered in (defined here, not in :mod:`.case_plot`, which
+#: imports matplotlib: the process that only hands pictures to a drawing pool does not load it).
 FIGURE_FORMATS = tuple(_MIME)
 
 
