@@ -47,6 +47,11 @@ lint-fix: install-test
 
 # `make test` leaves out the tests marked `slow` (the full-length engine comparisons and campaigns);
 # `make test-all` runs every test.
+# The suite starts some hundreds of interpreters: they keep precrash's compiled bytecode
+# (__pycache__, ignored by git) even where the environment says not to write it
+# (PYTHONDONTWRITEBYTECODE), instead of each compiling its modules again (0.2 to 0.3 s a process).
+test test-all: export PYTHONDONTWRITEBYTECODE =
+
 test: install-test chromium lint
 	PRECRASH_REQUIRE_BROWSER=1 $(BIN)/python -m pytest -n 2 --dist loadgroup -q -m "not slow"
 
