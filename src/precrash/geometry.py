@@ -96,13 +96,18 @@ def rectangle_corners(x, y, psi, length, width) -> np.ndarray:
     corners in the order front-left, rear-left, rear-right, front-right (counter-clockwise).
     """
     x, y, psi, length, width = np.broadcast_arrays(*map(np.asarray, (x, y, psi, length, width)))
-    c, s = np.cos(psi), np.sin(psi)
+    return turned_rectangle_corners(x, y, np.cos(psi), np.sin(psi), length, width)
+
+
+def turned_rectangle_corners(x, y, cos, sin, length, width) -> np.ndarray:
+    """:func:`rectangle_corners` of rectangles given the cosine and sine of their headings
+    instead of the headings: arrays of one shape, the result that shape + (4, 2)."""
     half_l, half_w = length / 2.0, width / 2.0
     signs = np.array([(1, 1), (-1, 1), (-1, -1), (1, -1)], dtype=np.float64)
     local_x = signs[:, 0] * half_l[..., None]
     local_y = signs[:, 1] * half_w[..., None]
-    world_x = x[..., None] + c[..., None] * local_x - s[..., None] * local_y
-    world_y = y[..., None] + s[..., None] * local_x + c[..., None] * local_y
+    world_x = x[..., None] + cos[..., None] * local_x - sin[..., None] * local_y
+    world_y = y[..., None] + sin[..., None] * local_x + cos[..., None] * local_y
     return np.stack([world_x, world_y], axis=-1)
 
 

@@ -34,12 +34,17 @@ DEFAULT_DT_S = 0.01
 
 @dataclass(frozen=True)
 class Resampled:
-    """One case on the simulation grid (the rows of a :class:`CaseSet`)."""
+    """One case on the simulation grid (the rows of a :class:`CaseSet`).
+
+    ``contact``: index of the first grid sample at which the footprints overlap (touching
+    counts), None when they never do.
+    """
 
     t0: float
     ego: dict[str, np.ndarray]
     opp: dict[str, np.ndarray]
     mu_series: np.ndarray | None
+    contact: int | None
 
 
 def resample_case(case: Case, dt: float = DEFAULT_DT_S) -> Resampled:
@@ -80,7 +85,9 @@ def resample_case(case: Case, dt: float = DEFAULT_DT_S) -> Resampled:
     mu_series = None
     if case.mu_series is not None:
         mu_series = np.interp(grid, ego_t, case.mu_series)
-    return Resampled(t0=t0, ego=sample(case.ego.trajectory), opp=sample(case.opponent.trajectory), mu_series=mu_series)
+    ego, opp = sample(case.ego.trajectory), sample(case.opponent.trajectory)
+    contact = first_overlap_index(ego, opp, (case.ego.length_m, case.ego.width_m), (case.opponent.length_m, case.opponent.width_m))
+    return Resampled(t0=t0, ego=ego, opp=opp, mu_series=mu_series, contact=contact)
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,25 +155,30 @@ class CaseSet:
         rejected: Sequence[Rejection] = (),
         strict: bool = False,
         validated: bool = False,
+        samples: Sequence[Resampled] | None = None,
     ) -> CaseSet:
         """Validate, resample and pack cases.
 
         A case that fails validation is rejected with its reason (or, with ``strict=True``, its
         error is raised). Duplicate case ids are rejected too: the second one is listed.
         ``validated``: every case has passed :meth:`Case.validate` already (as the paper filter's
-        cases have), so it is not repeated.
+        cases have), so it is not repeated. ``samples``: :func:`resample_case` ``(case, dt)`` of
+        each case, in order, where the caller has them already (as the paper filter has).
         """
         admitted: list[Case] = []
         resampled: list[Resampled] = []
         rejections = list(rejected)
         seen: set[str] = set()
-        for case in cases:
+        cases = list(cases)
+        if samples is not None and len(samples) != len(cases):
+            raise ValueError(f"{len(samples)} samples for {len(cases)} cases")
+        for i, case in enumerate(cases):
             try:
                 if not validated:
                     case.validate()
                 if case.case_id in seen:
                     raise InputError("duplicate case_id in the case set", case=case.case_id, file=case.source or None)
-                sample = resample_case(case, dt)
+                sample = resample_case(case, dt) if samples is None else samples[i]
                 if sample.ego["x"].shape[0] < 2:
                     raise InputError(
                         f"the recordings overlap for less than one {dt * 1000:g} ms step",
@@ -190,7 +202,7 @@ class CaseSet:
         width = int(lengths.max()) if n else 1
 
         def padded(part: str, name: str) -> np.ndarray:
-            out = np.zeros((n, width))
+            out = np.empty((n, width))
             for i, s in enumerate(samples):
                 column = getattr(s, part)[name]
                 out[i, : column.shape[0]] = column
@@ -198,20 +210,11 @@ class CaseSet:
             return out
 
         arrays = {f"{prefix}_{name}": padded(part, name) for prefix, part in (("ego", "ego"), ("opp", "opp")) for name in ("x", "y", "psi", "v", "a")}
+        # the padding repeats the last sample: its steps are 0, and the running sum stays put
         ego_s = np.zeros((n, width))
-        for i in range(n):
-            m = lengths[i]
-            steps = np.hypot(np.diff(arrays["ego_x"][i, :m]), np.diff(arrays["ego_y"][i, :m]))
-            ego_s[i, 1:m] = np.cumsum(steps)
-            ego_s[i, m:] = ego_s[i, m - 1]
-        k_contact = np.zeros(n, dtype=np.int64)
-        recorded = np.zeros(n, dtype=bool)
-        for i, (case, s) in enumerate(zip(cases, samples)):
-            k = first_overlap_index(
-                s.ego, s.opp, (case.ego.length_m, case.ego.width_m), (case.opponent.length_m, case.opponent.width_m)
-            )
-            recorded[i] = k is not None
-            k_contact[i] = k if k is not None else lengths[i] - 1
+        np.cumsum(np.hypot(np.diff(arrays["ego_x"], axis=1), np.diff(arrays["ego_y"], axis=1)), axis=1, out=ego_s[:, 1:])
+        recorded = np.array([s.contact is not None for s in samples], dtype=bool)
+        k_contact = np.array([lengths[i] - 1 if s.contact is None else s.contact for i, s in enumerate(samples)], dtype=np.int64)
         poly_offsets = [0]
         vertex_offsets = [0]
         vertices: list[np.ndarray] = []

@@ -17,8 +17,8 @@ import numba as nb
 import numpy as np
 
 from ..errors import InputError
-from ..geometry import _first_overlap, first_overlap_index, rectangle_corners, world_to_body
-from .caseset import resample_case
+from ..geometry import _first_overlap, turned_rectangle_corners
+from .caseset import Resampled, resample_case
 from .model import Case, Rejection
 
 OPPONENT_KINDS = ("car", "bicycle")
@@ -32,7 +32,7 @@ _PROBE_DEPTH_M = 0.02
 _ON_FACE_M = 1e-6
 
 
-def contact_zones(case: Case) -> tuple[str, str] | None:
+def contact_zones(case: Case, sample: Resampled | None = None) -> tuple[str, str] | None:
     """Which face of each footprint is hit first: ('front'|'rear'|'left'|'right', ...) or None.
 
     The first touch is located between the last sample without overlap and the first with it
@@ -42,14 +42,18 @@ def contact_zones(case: Case) -> tuple[str, str] | None:
     carries the longest part of it. (A front corner that strikes a side at a right angle
     gives the front; one that meets the other's front at a shallow angle to its own side
     gives that side; parallel faces that meet give themselves.)
+
+    ``sample``: the case's :func:`resample_case` on the 10 ms grid, where the caller has it.
     """
-    sizes = ((case.ego.length_m, case.ego.width_m), (case.opponent.length_m, case.opponent.width_m))
-    sample = resample_case(case)
-    k = first_overlap_index(sample.ego, sample.opp, *sizes)
-    if k is None:
+    sample = resample_case(case) if sample is None else sample
+    if sample.contact is None:
         return None
-    ego, opp = _probe_poses(sample.ego, sample.opp, k, sizes)
-    return _faces((ego, opp), sizes)
+    return _faces_of([_probe_poses(sample.ego, sample.opp, sample.contact, _sizes(case))], [_sizes(case)])[0]
+
+
+def _sizes(case: Case) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((ego length, width), (opponent length, width)) [m]."""
+    return (case.ego.length_m, case.ego.width_m), (case.opponent.length_m, case.opponent.width_m)
 
 
 def _pose(track: dict[str, np.ndarray], k: int, fraction: float = 1.0) -> np.ndarray:
@@ -95,46 +99,119 @@ def _touch_bracket(ego_before, ego_now, opp_before, opp_now, el, ew, ol, ow, ite
     return low, high
 
 
-def _gaps(local: np.ndarray, size) -> dict[str, float]:
-    """Signed distance of a point (in the body frame) inside each face of a footprint [m]."""
-    half_l, half_w = size[0] / 2.0, size[1] / 2.0
-    return {"front": half_l - local[0], "rear": half_l + local[0], "left": half_w - local[1], "right": half_w + local[1]}
+#: A footprint's faces; of faces that carry equal parts of the boundary, the first one wins.
+FACES = ("front", "rear", "left", "right")
 
 
-def _faces(poses, sizes) -> tuple[str, str]:
-    """(ego face, opponent face): the faces carrying the longest part of the overlap's boundary."""
-    from shapely.geometry import Polygon
+def _faces_of(poses, sizes) -> list[tuple[str, str]]:
+    """(ego face, opponent face) of each pair of footprints: the faces carrying the longest part
+    of the boundary of their overlap (:func:`contact_zones`), for many pairs at once.
 
-    rectangles = [Polygon(rectangle_corners(*pose, *size)) for pose, size in zip(poses, sizes)]
-    overlap = rectangles[0].intersection(rectangles[1])
-    if overlap.geom_type != "Polygon" or overlap.is_empty:
-        overlap = overlap.convex_hull  # touching only: a segment or a point
-    coords = np.asarray(overlap.exterior.coords if overlap.geom_type == "Polygon" else overlap.coords)
-    share = [dict.fromkeys(("front", "rear", "left", "right"), 0.0) for _ in poses]
-    for start, end in zip(coords[:-1], coords[1:]):
-        middle, length = (start + end) / 2.0, float(np.hypot(*(end - start)))
-        for body, (pose, size) in enumerate(zip(poses, sizes)):
-            gaps = _gaps(world_to_body(middle, pose), size)
-            face = min(gaps, key=lambda name: abs(gaps[name]))
-            if abs(gaps[face]) <= _ON_FACE_M:
-                share[body][face] += length
-    ego_face, opp_face = (max(faces, key=lambda face: faces[face]) for faces in share)
-    return ego_face, opp_face
+    ``poses``: per pair (ego pose, opponent pose), each (x [m], y [m], psi [rad]); ``sizes``:
+    per pair ((ego length, width), (opponent length, width)) [m].
+    """
+    if not poses:
+        return []
+    pose = np.array(poses, dtype=np.float64).reshape(-1, 2, 3)
+    size = np.array(sizes, dtype=np.float64).reshape(-1, 2, 2)
+    # one angle at a time, as one case at a time did: a loop over many angles may round otherwise
+    cos = np.array([np.cos(angle) for angle in pose[:, :, 2].ravel().tolist()]).reshape(-1, 2)
+    sin = np.array([np.sin(angle) for angle in pose[:, :, 2].ravel().tolist()]).reshape(-1, 2)
+    corners = turned_rectangle_corners(pose[..., 0], pose[..., 1], cos, sin, size[..., 0], size[..., 1])
+    points, owner = _overlap_boundaries(corners)
+    same = owner[:-1] == owner[1:]  # consecutive points of one boundary: a segment of it
+    start, end, pair = points[:-1][same], points[1:][same], owner[:-1][same]
+    middle = (start + end) / 2.0
+    # one segment at a time, as before (np.hypot of two scalars)
+    length = np.array([np.hypot(dx, dy) for dx, dy in (end - start).tolist()], dtype=np.float64)
+    share = np.zeros((pose.shape[0], 2, len(FACES)))
+    for body in (0, 1):
+        gaps = _gaps(middle, pose[pair, body], cos[pair, body], sin[pair, body], size[pair, body])
+        face = np.argmin(np.abs(gaps), axis=1)  # the nearest face (the first of equally near ones)
+        on = np.abs(gaps[np.arange(face.shape[0]), face]) <= _ON_FACE_M
+        np.add.at(share, (pair[on], body, face[on]), length[on])  # in segment order, as a running sum
+    best = np.argmax(share, axis=2)  # the first of equal shares
+    return [(FACES[ego], FACES[opp]) for ego, opp in best.tolist()]
+
+
+def _overlap_boundaries(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points (P, 2) [m] along the boundary of the overlap of each pair of rectangles, and the
+    pair (P,) each belongs to. ``corners``: (m, 2, 4, 2), the two rectangles of each pair.
+
+    The overlap is shapely's intersection; where it is no polygon (the rectangles touch only,
+    in a segment or a point) or empty, the boundary is that of its convex hull.
+    """
+    import shapely
+
+    overlap = shapely.intersection(shapely.polygons(corners[:, 0]), shapely.polygons(corners[:, 1]))
+    polygon = (shapely.get_type_id(overlap) == shapely.GeometryType.POLYGON) & ~shapely.is_empty(overlap)
+    points, owner = shapely.get_coordinates(shapely.get_exterior_ring(overlap[polygon]), return_index=True)
+    parts, owners = [points], [np.flatnonzero(polygon)[owner]]
+    for i in np.flatnonzero(~polygon).tolist():  # rare: touching only
+        hull = overlap[i].convex_hull
+        touch = np.asarray(hull.exterior.coords if hull.geom_type == "Polygon" else hull.coords, dtype=np.float64)
+        parts.append(touch.reshape(-1, 2))
+        owners.append(np.full(parts[-1].shape[0], i))
+    return np.concatenate(parts), np.concatenate(owners).astype(np.int64)
+
+
+def _gaps(points: np.ndarray, pose: np.ndarray, cos: np.ndarray, sin: np.ndarray, size: np.ndarray) -> np.ndarray:
+    """Signed distance [m] of points (S, 2) inside each face (:data:`FACES`) of the footprints
+    at ``pose`` (S, 3) of ``size`` (S, 2): (S, 4); ``cos`` and ``sin`` (S,) of their headings."""
+    dx, dy = points[:, 0] - pose[:, 0], points[:, 1] - pose[:, 1]
+    forward, left = cos * dx + sin * dy, -sin * dx + cos * dy  # world_to_body
+    half_l, half_w = size[:, 0] / 2.0, size[:, 1] / 2.0
+    return np.stack([half_l - forward, half_l + forward, half_w - left, half_w + left], axis=1)
 
 
 def paper_filter(cases: list[Case]) -> tuple[list[Case], list[Rejection]]:
     """Split cases into those in the paper's field of effect, each validated, and the rejected ones."""
-    kept, rejected = [], []
-    for case in cases:
-        reason = _rejection_reason(case)
-        if reason is None:
-            kept.append(case)
-        else:
-            rejected.append(Rejection(case.case_id, case.source, reason))
+    kept, rejected, _ = screen(cases)
     return kept, rejected
 
 
-def _rejection_reason(case: Case) -> str | None:
+def screen(cases: list[Case]) -> tuple[list[Case], list[Rejection], list[Resampled]]:
+    """:func:`paper_filter`, and the kept cases' :func:`resample_case` on the 10 ms grid (which
+    the filter needs for the first contact; :func:`~precrash.cases.sources.load_cases` packs
+    them when its grid is that one).
+
+    Each case is checked in turn; the faces of the cases that touch are found at the end, all
+    at once (:func:`_faces_of`).
+    """
+    reasons: list[str | None] = []
+    samples: list[Resampled | None] = []
+    touching: list[int] = []
+    poses, sizes = [], []
+    try:
+        for i, case in enumerate(cases):
+            reason, sample = _reason_before_contact(case), None
+            if reason is None:
+                sample = resample_case(case)
+                if sample.contact is None:
+                    reason = "paper filter: the recorded footprints never touch, so the first contact is unknown"
+                else:
+                    touching.append(i)
+                    sizes.append(_sizes(case))
+                    poses.append(_probe_poses(sample.ego, sample.opp, sample.contact, sizes[-1]))
+            reasons.append(reason)
+            samples.append(sample)
+    except Exception:
+        _faces_of(poses, sizes)  # case by case, the faces of the earlier cases came first: an error there wins
+        raise
+    for i, zones in zip(touching, _faces_of(poses, sizes)):
+        reasons[i] = _zones_reason(zones)
+    kept, rejected, kept_samples = [], [], []
+    for case, reason, sample in zip(cases, reasons, samples):
+        if reason is None and sample is not None:
+            kept.append(case)
+            kept_samples.append(sample)
+        else:
+            rejected.append(Rejection(case.case_id, case.source, str(reason)))
+    return kept, rejected, kept_samples
+
+
+def _reason_before_contact(case: Case) -> str | None:
+    """Why a case is rejected before its first contact is looked at (kinds, validation), or None."""
     if case.ego.kind != "car":
         return f"paper filter: ego is a {case.ego.kind}, not a passenger car"
     if case.opponent.kind not in OPPONENT_KINDS:
@@ -143,9 +220,11 @@ def _rejection_reason(case: Case) -> str | None:
         case.validate()  # the contact geometry needs a consistent case
     except InputError as error:
         return str(error)
-    zones = contact_zones(case)
-    if zones is None:
-        return "paper filter: the recorded footprints never touch, so the first contact is unknown"
+    return None
+
+
+def _zones_reason(zones: tuple[str, str]) -> str | None:
+    """Why a case whose first contact hits ``zones`` (ego face, opponent face) is rejected, or None."""
     sides = ("left", "right")
     if not ((zones[0] == "front" and zones[1] in sides) or (zones[0] in sides and zones[1] == "front")):
         return f"paper filter: first contact is ego {zones[0]} to opponent {zones[1]}, not front to side"

@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numba as nb
 import numpy as np
 
 from ..errors import InputError
@@ -235,6 +236,8 @@ def _validate_participant(participant: Participant, role: str) -> None:
         if value > MAX_SIZE_M:
             raise InputError(f"{name} {value:g} m is more than {MAX_SIZE_M:g} m", table=role, column=name)
     trajectory = participant.trajectory
+    if _plausible(*trajectory.columns().values(), MAX_COORDINATE_M, SPEED_NOISE_MPS):
+        return  # the checks below would all pass: they are run to find the first failing one
     table = f"{role} trajectory"
     n = len(trajectory)
     for name in TRAJECTORY_COLUMNS:
@@ -265,6 +268,26 @@ def _validate_participant(participant: Participant, role: str) -> None:
             column="v",
             row=row,
         )
+
+
+@nb.njit(cache=True)
+def _plausible(t, x, y, psi, v, a, max_coordinate, speed_noise):
+    """Whether a trajectory (its columns, :data:`TRAJECTORY_COLUMNS`) passes every check of
+    :func:`_validate_participant`, in one compiled pass: columns of one length, at least 2
+    samples, finite values, positions within ``max_coordinate`` [m], time increasing, speeds
+    not below ``-speed_noise`` [m/s]."""
+    n = t.shape[0]
+    if n < 2 or x.shape[0] != n or y.shape[0] != n or psi.shape[0] != n or v.shape[0] != n or a.shape[0] != n:
+        return False
+    for i in range(n):
+        if not (np.isfinite(t[i]) and np.isfinite(x[i]) and np.isfinite(y[i]) and np.isfinite(psi[i])
+                and np.isfinite(v[i]) and np.isfinite(a[i])):
+            return False
+        if abs(x[i]) > max_coordinate or abs(y[i]) > max_coordinate or v[i] < -speed_noise:
+            return False
+        if i > 0 and t[i] - t[i - 1] <= 0.0:
+            return False
+    return True
 
 
 def validate_polygon(polygon: np.ndarray, index: int) -> None:

@@ -205,11 +205,13 @@ def load_cases(
         if missing:
             raise InputError(unknown_case_message(sorted(missing), [c.case_id for c in cases], source))
         cases = [c for c in cases if c.case_id in wanted]
+    samples = None
     if paper_filter:
-        from .filters import paper_filter as apply_filter
+        from .filters import screen
 
-        cases, dropped = apply_filter(cases)  # validates every case it keeps
+        cases, dropped, on_grid = screen(cases)  # validates every case it keeps, resampled to 10 ms
         rejected = list(rejected) + dropped
-    packed = CaseSet.from_cases(cases, dt=dt, rejected=rejected, strict=strict, validated=paper_filter)
+        samples = on_grid if dt == DEFAULT_DT_S else None
+    packed = CaseSet.from_cases(cases, dt=dt, rejected=rejected, strict=strict, validated=paper_filter, samples=samples)
     log.debug("case set: %d cases on a %g s grid, %d rejected", len(packed), dt, len(packed.rejected))
     return packed
