@@ -16,6 +16,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba as nb
 import numpy as np
 
 from ..errors import InputError
@@ -73,14 +74,16 @@ def resample_case(case: Case, dt: float = DEFAULT_DT_S) -> Resampled:
                 "v": np.maximum(trajectory.v[rows], 0.0),
                 "a": trajectory.a[rows].copy(),
             }
-        out = {
+        plain, columns = _interp_track(grid, t, trajectory.x, trajectory.y, trajectory.psi, trajectory.v, trajectory.a)
+        if plain:
+            return {"x": columns[0], "y": columns[1], "psi": columns[2], "v": np.maximum(columns[3], 0.0), "a": columns[4]}
+        return {
             "x": np.interp(grid, t, trajectory.x),
             "y": np.interp(grid, t, trajectory.y),
             "psi": np.interp(grid, t, unwrap(trajectory.psi)),
             "v": np.maximum(np.interp(grid, t, trajectory.v), 0.0),
             "a": np.interp(grid, t, trajectory.a),
         }
-        return out
 
     mu_series = None
     if case.mu_series is not None:
@@ -88,6 +91,100 @@ def resample_case(case: Case, dt: float = DEFAULT_DT_S) -> Resampled:
     ego, opp = sample(case.ego.trajectory), sample(case.opponent.trajectory)
     contact = first_overlap_index(ego, opp, (case.ego.length_m, case.ego.width_m), (case.opponent.length_m, case.opponent.width_m))
     return Resampled(t0=t0, ego=ego, opp=opp, mu_series=mu_series, contact=contact)
+
+
+@nb.njit(cache=True)
+def _interp_track(grid, t, x, y, psi, v, a):
+    """(plain, (5, n) array): ``np.interp(grid, t, column)`` of the columns x, y,
+    ``unwrap(psi)``, v and a, in one compiled pass, with NumPy's arithmetic: at a sample its
+    value, between samples ``slope * (g - t[j]) + column[j]`` with ``slope`` the quotient of
+    the differences, outside the recording the end values.
+
+    ``plain`` is False (and the array unfilled) unless ``t`` increases strictly and every
+    value is finite, as in every validated case; the caller interpolates such recordings with
+    NumPy itself.
+    """
+    m, n = t.shape[0], grid.shape[0]
+    out = np.empty((5, n))
+    if m < 2:
+        return False, out
+    for k in range(m):
+        if not (np.isfinite(t[k]) and np.isfinite(x[k]) and np.isfinite(y[k]) and np.isfinite(psi[k])
+                and np.isfinite(v[k]) and np.isfinite(a[k])):
+            return False, out
+        if k > 0 and not t[k] > t[k - 1]:
+            return False, out
+    for i in range(n):
+        if not np.isfinite(grid[i]):
+            return False, out
+    unwrapped = _unwrap(psi)
+    # the segment of each grid point: t[j] <= g < t[j + 1]; -1 at or before the first sample,
+    # m - 1 at or after the last one (there: that end's value)
+    segment = np.empty(n, dtype=np.int64)
+    j = 0
+    for i in range(n):
+        g = grid[i]
+        if g <= t[0]:
+            segment[i] = -1
+        elif g >= t[m - 1]:
+            segment[i] = m - 1
+        else:
+            while j > 0 and t[j] > g:
+                j -= 1
+            while t[j + 1] <= g:
+                j += 1
+            segment[i] = j
+    _interp_column(grid, t, x, segment, out[0])
+    _interp_column(grid, t, y, segment, out[1])
+    _interp_column(grid, t, unwrapped, segment, out[2])
+    _interp_column(grid, t, v, segment, out[3])
+    _interp_column(grid, t, a, segment, out[4])
+    return True, out
+
+
+@nb.njit(cache=True)
+def _unwrap(psi):
+    """:func:`~precrash.geometry.unwrap` of finite headings [rad], with its arithmetic (and its
+    signs of zero: the running sum of turns starts from the first turn, and headings without
+    a turn are kept as they are)."""
+    m = psi.shape[0]
+    turns = np.empty(m)
+    turns[0] = 0.0
+    any_turn = False
+    for k in range(1, m):
+        turns[k] = np.rint((psi[k] - psi[k - 1]) / (2.0 * np.pi))
+        any_turn = any_turn or turns[k] != 0.0
+    if not any_turn:
+        return psi
+    out = np.empty(m)
+    out[0] = psi[0] - 2.0 * np.pi * 0.0
+    total = 0.0
+    for k in range(1, m):
+        total = turns[k] if k == 1 else total + turns[k]
+        out[k] = psi[k] - 2.0 * np.pi * total
+    return out
+
+
+@nb.njit(cache=True)
+def _interp_column(grid, t, column, segment, out):
+    """Fill ``out`` with ``np.interp(grid, t, column)``, given each grid point's segment."""
+    m = t.shape[0]
+    slopes = np.empty(m - 1)
+    for k in range(m - 1):
+        slopes[k] = (column[k + 1] - column[k]) / (t[k + 1] - t[k])
+    for i in range(grid.shape[0]):
+        j, g = segment[i], grid[i]
+        if j < 0:
+            out[i] = column[0]
+        elif j == m - 1 or t[j] == g:
+            out[i] = column[j]
+        else:
+            value = slopes[j] * (g - t[j]) + column[j]
+            if np.isnan(value):  # as NumPy: from the other end, then the common value
+                value = slopes[j] * (g - t[j + 1]) + column[j + 1]
+                if np.isnan(value) and column[j] == column[j + 1]:
+                    value = column[j]
+            out[i] = value
 
 
 @dataclass(frozen=True, eq=False)

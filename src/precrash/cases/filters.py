@@ -69,13 +69,16 @@ def _probe_poses(ego_track, opp_track, k: int, sizes) -> tuple[np.ndarray, np.nd
     """Poses just past the first touch (the sample itself when the recording starts overlapped)."""
     if k == 0:
         return _pose(ego_track, 0), _pose(opp_track, 0)
-    ego_before, ego_now = _pose(ego_track, k, 0.0), _pose(ego_track, k)
-    opp_before, opp_now = _pose(opp_track, k, 0.0), _pose(opp_track, k)
+    # both tracks at once, [track][x, y, psi]: each pose is _pose's arithmetic, element by element
+    before = np.array([[track[name][k - 1] for name in ("x", "y", "psi")] for track in (ego_track, opp_track)])
+    change = np.array([[track[name][k] for name in ("x", "y", "psi")] for track in (ego_track, opp_track)]) - before
+    start, end = before + 0.0 * change, before + 1.0 * change  # fractions 0 and 1
     (el, ew), (ol, ow) = sizes
-    _, high = _touch_bracket(ego_before, ego_now, opp_before, opp_now, float(el), float(ew), float(ol), float(ow), _TOUCH_ITERATIONS)
-    step = (ego_now - ego_before)[:2] - (opp_now - opp_before)[:2]
+    _, high = _touch_bracket(start[0], end[0], start[1], end[1], float(el), float(ew), float(ol), float(ow), _TOUCH_ITERATIONS)
+    step = (end[0] - start[0])[:2] - (end[1] - start[1])[:2]
     fraction = min(1.0, high + _PROBE_DEPTH_M / max(float(np.hypot(*step)), 1e-12))
-    return _pose(ego_track, k, fraction), _pose(opp_track, k, fraction)
+    probe = before + fraction * change
+    return probe[0], probe[1]
 
 
 @nb.njit(cache=True)

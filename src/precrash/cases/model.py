@@ -299,13 +299,16 @@ def validate_polygon(polygon: np.ndarray, index: int) -> None:
     table = "obstructions"
     if polygon.ndim != 2 or polygon.shape[1] != 2:
         raise InputError(f"obstruction {index} must be an array of (x, y) vertices", table=table, row=index)
-    bad = np.flatnonzero(~np.isfinite(polygon).all(axis=1))
-    if bad.size:
-        raise InputError(f"obstruction {index} has a non-finite vertex {bad[0]}", table=table, row=index)
-    far = np.flatnonzero((np.abs(polygon) > MAX_COORDINATE_M).any(axis=1))
-    if far.size:
-        raise InputError(f"obstruction {index} has vertex {far[0]} beyond {MAX_COORDINATE_M:g} m", table=table, row=index)
-    distinct = len({(float(x), float(y)) for x, y in polygon})
+    plain = polygon.dtype == np.float64  # the usual: one test, and the points as Python floats at once
+    if not (plain and (np.abs(polygon) <= MAX_COORDINATE_M).all()):  # NaN fails too
+        bad = np.flatnonzero(~np.isfinite(polygon).all(axis=1))
+        if bad.size:
+            raise InputError(f"obstruction {index} has a non-finite vertex {bad[0]}", table=table, row=index)
+        far = np.flatnonzero((np.abs(polygon) > MAX_COORDINATE_M).any(axis=1))
+        if far.size:
+            raise InputError(f"obstruction {index} has vertex {far[0]} beyond {MAX_COORDINATE_M:g} m", table=table, row=index)
+    points = polygon.tolist() if plain else [(float(x), float(y)) for x, y in polygon]
+    distinct = len(set(map(tuple, points)))
     if distinct < 3:
         raise InputError(
             f"obstruction {index} has {distinct} distinct points; a polygon needs at least 3",
