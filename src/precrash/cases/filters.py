@@ -69,16 +69,28 @@ def _probe_poses(ego_track, opp_track, k: int, sizes) -> tuple[np.ndarray, np.nd
     """Poses just past the first touch (the sample itself when the recording starts overlapped)."""
     if k == 0:
         return _pose(ego_track, 0), _pose(opp_track, 0)
-    # both tracks at once, [track][x, y, psi]: each pose is _pose's arithmetic, element by element
-    before = np.array([[track[name][k - 1] for name in ("x", "y", "psi")] for track in (ego_track, opp_track)])
-    change = np.array([[track[name][k] for name in ("x", "y", "psi")] for track in (ego_track, opp_track)]) - before
-    start, end = before + 0.0 * change, before + 1.0 * change  # fractions 0 and 1
     (el, ew), (ol, ow) = sizes
-    _, high = _touch_bracket(start[0], end[0], start[1], end[1], float(el), float(ew), float(ol), float(ow), _TOUCH_ITERATIONS)
-    step = (end[0] - start[0])[:2] - (end[1] - start[1])[:2]
-    fraction = min(1.0, high + _PROBE_DEPTH_M / max(float(np.hypot(*step)), 1e-12))
-    probe = before + fraction * change
+    probe = _probe_after(ego_track["x"], ego_track["y"], ego_track["psi"], opp_track["x"], opp_track["y"], opp_track["psi"],
+                         k, float(el), float(ew), float(ol), float(ow), _TOUCH_ITERATIONS, _PROBE_DEPTH_M)
     return probe[0], probe[1]
+
+
+@nb.njit(cache=True)
+def _probe_after(ego_x, ego_y, ego_psi, opp_x, opp_y, opp_psi, k, el, ew, ol, ow, iterations, depth):
+    """:func:`_probe_poses` for ``k >= 1`` in compiled code, [ego, opponent][x, y, psi]: the
+    first touch bracketed (:func:`_touch_bracket`) between the poses at samples ``k - 1`` and
+    ``k``, then ``depth`` [m] of relative motion on. Each pose is :func:`_pose`'s arithmetic."""
+    before = np.empty((2, 3))
+    change = np.empty((2, 3))
+    for body, (x, y, psi) in enumerate(((ego_x, ego_y, ego_psi), (opp_x, opp_y, opp_psi))):
+        before[body, 0], before[body, 1], before[body, 2] = x[k - 1], y[k - 1], psi[k - 1]
+        change[body, 0], change[body, 1], change[body, 2] = x[k] - x[k - 1], y[k] - y[k - 1], psi[k] - psi[k - 1]
+    start, end = before + 0.0 * change, before + 1.0 * change  # fractions 0 and 1
+    _, high = _touch_bracket(start[0], end[0], start[1], end[1], el, ew, ol, ow, iterations)
+    step_x = (end[0, 0] - start[0, 0]) - (end[1, 0] - start[1, 0])
+    step_y = (end[0, 1] - start[0, 1]) - (end[1, 1] - start[1, 1])
+    fraction = min(1.0, high + depth / max(np.hypot(step_x, step_y), 1e-12))
+    return before + fraction * change
 
 
 @nb.njit(cache=True)
