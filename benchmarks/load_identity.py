@@ -45,7 +45,7 @@ DATA_SOURCES = (
 
 def _perturbed(cases: list, seed: int) -> list:
     """Copies of ``cases``, each changed in one random way (see the module docstring)."""
-    from precrash.cases.model import PARTICIPANT_KINDS, Participant, Trajectory
+    from precrash.cases.model import PARTICIPANT_KINDS, Trajectory
 
     rng = np.random.default_rng(seed)
     out = []
@@ -138,15 +138,17 @@ def snapshot(quick: bool) -> dict:
     out: dict[str, object] = {}
     for label, source in sources.items():
         for paper in (True, False):
-            load = lambda dt=0.01, strict=False: _caseset(precrash.load_cases(source, paper_filter=paper, dt=dt, strict=strict))  # noqa: E731
+            def load(dt=0.01, strict=False, source=source, paper=paper):
+                return _caseset(precrash.load_cases(source, paper_filter=paper, dt=dt, strict=strict))
+
             out[f"{label} paper={paper}"] = _outcome(load)
             if label in ("default", "perturbed-5", "pcm/pcm_v5.sqlite"):
-                out[f"{label} paper={paper} dt=0.02"] = _outcome(lambda: load(dt=0.02))
+                out[f"{label} paper={paper} dt=0.02"] = _outcome(lambda load=load: load(dt=0.02))
             if label.startswith("perturbed"):
-                out[f"{label} paper={paper} strict"] = _outcome(lambda: load(strict=True))
+                out[f"{label} paper={paper} strict"] = _outcome(lambda load=load: load(strict=True))
     for label, cases in lists.items():
-        out[f"{label} zones"] = [_outcome(lambda: contact_zones(case)) for case in cases]
-        out[f"{label} validate"] = [_outcome(lambda: case.validate() and None) for case in cases]
+        out[f"{label} zones"] = [_outcome(lambda case=case: contact_zones(case)) for case in cases]
+        out[f"{label} validate"] = [_outcome(lambda case=case: case.validate() and None) for case in cases]
     return out
 
 

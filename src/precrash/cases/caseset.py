@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry import first_overlap_index, unwrap
-from .model import KIND_CODE, Case, Rejection
+from .model import KIND_CODE, Case, Rejection, obstruction_shapes
 
 
 def _case_key(case_id: str) -> int:
@@ -64,7 +64,7 @@ def resample_case(case: Case, dt: float = DEFAULT_DT_S) -> Resampled:
 
     def sample(trajectory) -> dict[str, np.ndarray]:
         t = trajectory.t
-        first = int(np.searchsorted(t, t0 - 1e-9))
+        first = int(np.searchsorted(t, t0 - 1e-9)) if t.shape[0] >= n else 0  # too few samples to be on the grid
         if t.shape[0] - first >= n and np.abs(t[first : first + n] - grid).max() < 1e-9:
             rows = slice(first, first + n)  # already on the grid: no interpolation
             return {
@@ -100,13 +100,13 @@ def _interp_track(grid, t, x, y, psi, v, a):
     value, between samples ``slope * (g - t[j]) + column[j]`` with ``slope`` the quotient of
     the differences, outside the recording the end values.
 
-    ``plain`` is False (and the array unfilled) unless ``t`` increases strictly and every
-    value is finite, as in every validated case; the caller interpolates such recordings with
-    NumPy itself.
+    ``plain`` is False (and the array unfilled) unless the columns have as many values as
+    ``t``, ``t`` increases strictly and every value is finite, as in every validated case; the
+    caller interpolates (or fails on) other recordings with NumPy itself.
     """
     m, n = t.shape[0], grid.shape[0]
     out = np.empty((5, n))
-    if m < 2:
+    if m < 2 or x.shape[0] != m or y.shape[0] != m or psi.shape[0] != m or v.shape[0] != m or a.shape[0] != m:
         return False, out
     for k in range(m):
         if not (np.isfinite(t[k]) and np.isfinite(x[k]) and np.isfinite(y[k]) and np.isfinite(psi[k])
@@ -269,10 +269,11 @@ class CaseSet:
         cases = list(cases)
         if samples is not None and len(samples) != len(cases):
             raise ValueError(f"{len(samples)} samples for {len(cases)} cases")
+        shapes = None if validated else obstruction_shapes(cases)
         for i, case in enumerate(cases):
             try:
-                if not validated:
-                    case.validate()
+                if shapes is not None:
+                    case.validate(shapes[i])
                 if case.case_id in seen:
                     raise InputError("duplicate case_id in the case set", case=case.case_id, file=case.source or None)
                 sample = resample_case(case, dt) if samples is None else samples[i]

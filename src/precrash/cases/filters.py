@@ -13,13 +13,15 @@ with its validation error.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numba as nb
 import numpy as np
 
 from ..errors import InputError
 from ..geometry import _first_overlap, turned_rectangle_corners
 from .caseset import Resampled, resample_case
-from .model import Case, Rejection
+from .model import Case, Rejection, ShapeChecks, obstruction_shapes
 
 OPPONENT_KINDS = ("car", "bicycle")
 
@@ -197,9 +199,10 @@ def screen(cases: list[Case]) -> tuple[list[Case], list[Rejection], list[Resampl
     samples: list[Resampled | None] = []
     touching: list[int] = []
     poses, sizes = [], []
+    shapes = obstruction_shapes(cases)
     try:
         for i, case in enumerate(cases):
-            reason, sample = _reason_before_contact(case), None
+            reason, sample = _reason_before_contact(case, shapes[i]), None
             if reason is None:
                 sample = resample_case(case)
                 if sample.contact is None:
@@ -225,14 +228,15 @@ def screen(cases: list[Case]) -> tuple[list[Case], list[Rejection], list[Resampl
     return kept, rejected, kept_samples
 
 
-def _reason_before_contact(case: Case) -> str | None:
-    """Why a case is rejected before its first contact is looked at (kinds, validation), or None."""
+def _reason_before_contact(case: Case, shapes: Sequence[ShapeChecks | None] | None = None) -> str | None:
+    """Why a case is rejected before its first contact is looked at (kinds, validation), or None.
+    ``shapes``: as for :meth:`Case.validate`."""
     if case.ego.kind != "car":
         return f"paper filter: ego is a {case.ego.kind}, not a passenger car"
     if case.opponent.kind not in OPPONENT_KINDS:
         return f"paper filter: opponent is a {case.opponent.kind}, not a car or bicycle"
     try:
-        case.validate()  # the contact geometry needs a consistent case
+        case.validate(shapes)  # the contact geometry needs a consistent case
     except InputError as error:
         return str(error)
     return None

@@ -13,6 +13,7 @@ Positions are those of the **geometric centre** of the participant's footprint r
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -156,15 +157,19 @@ class Case:
         """A copy with some fields changed."""
         return replace(self, **changes)
 
-    def validate(self) -> Case:
-        """Check the case; return it unchanged or raise :class:`InputError` with the location."""
+    def validate(self, shapes: Sequence[ShapeChecks | None] | None = None) -> Case:
+        """Check the case; return it unchanged or raise :class:`InputError` with the location.
+
+        ``shapes``: the shapely checks of its obstructions where the caller has them already
+        (:func:`obstruction_shapes`, which finds them for many cases at once).
+        """
         try:
-            self._validate()
+            self._validate(shapes)
         except InputError as error:
             raise error.located(case=self.case_id, file=self.source or None) from None
         return self
 
-    def _validate(self) -> None:
+    def _validate(self, shapes: Sequence[ShapeChecks | None] | None) -> None:
         if not self.case_id.strip():
             raise InputError("the case has an empty case_id")
         for role in ("ego", "opponent"):
@@ -195,7 +200,7 @@ class Case:
             if bad.size:
                 raise InputError(f"friction {series[bad[0]]!r} out of (0, {MU_MAX}]", column="mu_series", row=int(bad[0]))
         for index, polygon in enumerate(self.obstructions):
-            validate_polygon(polygon, index)
+            validate_polygon(polygon, index, None if shapes is None else shapes[index])
 
 
 def _validate_apart_at_start(case: Case, start: float) -> None:
@@ -235,8 +240,8 @@ def _validate_participant(participant: Participant, role: str) -> None:
             raise InputError(f"{name} must be a positive length, got {value!r}", table=role, column=name)
         if value > MAX_SIZE_M:
             raise InputError(f"{name} {value:g} m is more than {MAX_SIZE_M:g} m", table=role, column=name)
-    trajectory = participant.trajectory
-    if _plausible(*trajectory.columns().values(), MAX_COORDINATE_M, SPEED_NOISE_MPS):
+    trajectory = t = participant.trajectory
+    if _plausible(t.t, t.x, t.y, t.psi, t.v, t.a, MAX_COORDINATE_M, SPEED_NOISE_MPS):
         return  # the checks below would all pass: they are run to find the first failing one
     table = f"{role} trajectory"
     n = len(trajectory)
@@ -290,9 +295,41 @@ def _plausible(t, x, y, psi, v, a, max_coordinate, speed_noise):
     return True
 
 
-def validate_polygon(polygon: np.ndarray, index: int) -> None:
+#: What shapely finds of an obstruction polygon: the area of its convex hull [m^2], and
+#: whether it is valid (simple).
+ShapeChecks = tuple[float, bool]
+
+
+def obstruction_shapes(cases: Sequence[Case]) -> list[list[ShapeChecks | None]]:
+    """:data:`ShapeChecks` of every obstruction of every case (per case, per obstruction), in
+    a few vectorised shapely calls: the geometries are those :func:`validate_polygon` makes,
+    one at a time. None for a polygon that it rejects before it asks shapely (one that is not
+    a finite (k >= 3, 2) float array within the coordinate bound)."""
+    import shapely
+
+    polygons_of = [case.obstructions if isinstance(case, Case) else () for case in cases]  # a non-case fails later, as it did
+    out: list[list[ShapeChecks | None]] = [[None] * len(polygons) for polygons in polygons_of]
+    where = [(i, j) for i, polygons in enumerate(polygons_of) for j, p in enumerate(polygons)
+             if p.dtype == np.float64 and p.ndim == 2 and p.shape[0] >= 3 and p.shape[1] == 2]
+    if not where:
+        return out
+    polygons = [polygons_of[i][j] for i, j in where]
+    sizes = np.array([p.shape[0] for p in polygons])
+    coords = np.concatenate(polygons)
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    inside = np.logical_and.reduceat((np.abs(coords) <= MAX_COORDINATE_M).all(axis=1), starts)  # NaN fails too
+    shapes = shapely.polygons(shapely.linearrings(coords, indices=np.repeat(np.arange(len(polygons)), sizes)))
+    area = shapely.area(shapely.convex_hull(shapes))
+    valid = shapely.is_valid(shapes)
+    for (i, j), ok, hull, simple in zip(where, inside.tolist(), area.tolist(), valid.tolist()):
+        out[i][j] = (hull, simple) if ok else None
+    return out
+
+
+def validate_polygon(polygon: np.ndarray, index: int, shape: ShapeChecks | None = None) -> None:
     """Check one obstruction polygon (number ``index``): finite, within the coordinate bound, >= 3
-    distinct points, area, simple."""
+    distinct points, area, simple. ``shape``: shapely's findings, where the caller has them
+    (:func:`obstruction_shapes`)."""
     from shapely.geometry import Polygon
     from shapely.validation import explain_validity
 
@@ -315,11 +352,14 @@ def validate_polygon(polygon: np.ndarray, index: int) -> None:
             table=table,
             row=index,
         )
-    shape = Polygon(polygon)
-    if shape.convex_hull.area <= 1e-9:
+    if shape is None:
+        geometry = Polygon(polygon)
+        shape = (geometry.convex_hull.area, geometry.is_valid)
+    if shape[0] <= 1e-9:
         raise InputError(f"obstruction {index} has zero area (its points are collinear)", table=table, row=index)
-    if not shape.is_valid:
-        raise InputError(f"obstruction {index} is not a simple polygon: {explain_validity(shape)}", table=table, row=index)
+    if not shape[1]:
+        reason = explain_validity(Polygon(polygon))
+        raise InputError(f"obstruction {index} is not a simple polygon: {reason}", table=table, row=index)
 
 
 @dataclass(frozen=True)

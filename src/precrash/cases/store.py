@@ -259,7 +259,7 @@ def _participant(info: Any, rows: np.ndarray, key: str) -> Participant:
         length_m=_number(info.get("length_m"), f"{key}.length_m"),
         width_m=_number(info.get("width_m"), f"{key}.width_m"),
         wheelbase_m=float("nan") if wheelbase is None else _number(wheelbase, f"{key}.wheelbase_m"),
-        trajectory=Trajectory(*(rows[:, j] for j in range(len(TRAJECTORY_COLUMNS)))),
+        trajectory=Trajectory(*rows.T),  # the columns (the store has as many as TRAJECTORY_COLUMNS)
     )
 
 
