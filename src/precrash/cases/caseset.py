@@ -16,11 +16,12 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba as nb
 import numpy as np
 
 from ..errors import InputError
 from ..geometry import first_overlap_index, unwrap
-from .model import KIND_CODE, Case, Rejection
+from .model import KIND_CODE, Case, Rejection, obstruction_shapes
 
 
 def _case_key(case_id: str) -> int:
@@ -34,12 +35,17 @@ DEFAULT_DT_S = 0.01
 
 @dataclass(frozen=True)
 class Resampled:
-    """One case on the simulation grid (the rows of a :class:`CaseSet`)."""
+    """One case on the simulation grid (the rows of a :class:`CaseSet`).
+
+    ``contact``: index of the first grid sample at which the footprints overlap (touching
+    counts), None when they never do.
+    """
 
     t0: float
     ego: dict[str, np.ndarray]
     opp: dict[str, np.ndarray]
     mu_series: np.ndarray | None
+    contact: int | None
 
 
 def resample_case(case: Case, dt: float = DEFAULT_DT_S) -> Resampled:
@@ -58,7 +64,7 @@ def resample_case(case: Case, dt: float = DEFAULT_DT_S) -> Resampled:
 
     def sample(trajectory) -> dict[str, np.ndarray]:
         t = trajectory.t
-        first = int(np.searchsorted(t, t0 - 1e-9))
+        first = int(np.searchsorted(t, t0 - 1e-9)) if t.shape[0] >= n else 0  # too few samples to be on the grid
         if t.shape[0] - first >= n and np.abs(t[first : first + n] - grid).max() < 1e-9:
             rows = slice(first, first + n)  # already on the grid: no interpolation
             return {
@@ -68,19 +74,117 @@ def resample_case(case: Case, dt: float = DEFAULT_DT_S) -> Resampled:
                 "v": np.maximum(trajectory.v[rows], 0.0),
                 "a": trajectory.a[rows].copy(),
             }
-        out = {
+        plain, columns = _interp_track(grid, t, trajectory.x, trajectory.y, trajectory.psi, trajectory.v, trajectory.a)
+        if plain:
+            return {"x": columns[0], "y": columns[1], "psi": columns[2], "v": np.maximum(columns[3], 0.0), "a": columns[4]}
+        return {
             "x": np.interp(grid, t, trajectory.x),
             "y": np.interp(grid, t, trajectory.y),
             "psi": np.interp(grid, t, unwrap(trajectory.psi)),
             "v": np.maximum(np.interp(grid, t, trajectory.v), 0.0),
             "a": np.interp(grid, t, trajectory.a),
         }
-        return out
 
     mu_series = None
     if case.mu_series is not None:
         mu_series = np.interp(grid, ego_t, case.mu_series)
-    return Resampled(t0=t0, ego=sample(case.ego.trajectory), opp=sample(case.opponent.trajectory), mu_series=mu_series)
+    ego, opp = sample(case.ego.trajectory), sample(case.opponent.trajectory)
+    contact = first_overlap_index(ego, opp, (case.ego.length_m, case.ego.width_m), (case.opponent.length_m, case.opponent.width_m))
+    return Resampled(t0=t0, ego=ego, opp=opp, mu_series=mu_series, contact=contact)
+
+
+@nb.njit(cache=True)
+def _interp_track(grid, t, x, y, psi, v, a):
+    """(plain, (5, n) array): ``np.interp(grid, t, column)`` of the columns x, y,
+    ``unwrap(psi)``, v and a, in one compiled pass, with NumPy's arithmetic: at a sample its
+    value, between samples ``slope * (g - t[j]) + column[j]`` with ``slope`` the quotient of
+    the differences, outside the recording the end values.
+
+    ``plain`` is False (and the array unfilled) unless the columns have as many values as
+    ``t``, ``t`` increases strictly and every value is finite, as in every validated case; the
+    caller interpolates (or fails on) other recordings with NumPy itself.
+    """
+    m, n = t.shape[0], grid.shape[0]
+    out = np.empty((5, n))
+    if m < 2 or x.shape[0] != m or y.shape[0] != m or psi.shape[0] != m or v.shape[0] != m or a.shape[0] != m:
+        return False, out
+    for k in range(m):
+        if not (np.isfinite(t[k]) and np.isfinite(x[k]) and np.isfinite(y[k]) and np.isfinite(psi[k])
+                and np.isfinite(v[k]) and np.isfinite(a[k])):
+            return False, out
+        if k > 0 and not t[k] > t[k - 1]:
+            return False, out
+    for i in range(n):
+        if not np.isfinite(grid[i]):
+            return False, out
+    unwrapped = _unwrap(psi)
+    # the segment of each grid point: t[j] <= g < t[j + 1]; -1 at or before the first sample,
+    # m - 1 at or after the last one (there: that end's value)
+    segment = np.empty(n, dtype=np.int64)
+    j = 0
+    for i in range(n):
+        g = grid[i]
+        if g <= t[0]:
+            segment[i] = -1
+        elif g >= t[m - 1]:
+            segment[i] = m - 1
+        else:
+            while j > 0 and t[j] > g:
+                j -= 1
+            while t[j + 1] <= g:
+                j += 1
+            segment[i] = j
+    _interp_column(grid, t, x, segment, out[0])
+    _interp_column(grid, t, y, segment, out[1])
+    _interp_column(grid, t, unwrapped, segment, out[2])
+    _interp_column(grid, t, v, segment, out[3])
+    _interp_column(grid, t, a, segment, out[4])
+    return True, out
+
+
+@nb.njit(cache=True)
+def _unwrap(psi):
+    """:func:`~precrash.geometry.unwrap` of finite headings [rad], with its arithmetic (and its
+    signs of zero: the running sum of turns starts from the first turn, and headings without
+    a turn are kept as they are)."""
+    m = psi.shape[0]
+    turns = np.empty(m)
+    turns[0] = 0.0
+    any_turn = False
+    for k in range(1, m):
+        turns[k] = np.rint((psi[k] - psi[k - 1]) / (2.0 * np.pi))
+        any_turn = any_turn or turns[k] != 0.0
+    if not any_turn:
+        return psi
+    out = np.empty(m)
+    out[0] = psi[0] - 2.0 * np.pi * 0.0
+    total = 0.0
+    for k in range(1, m):
+        total = turns[k] if k == 1 else total + turns[k]
+        out[k] = psi[k] - 2.0 * np.pi * total
+    return out
+
+
+@nb.njit(cache=True)
+def _interp_column(grid, t, column, segment, out):
+    """Fill ``out`` with ``np.interp(grid, t, column)``, given each grid point's segment."""
+    m = t.shape[0]
+    slopes = np.empty(m - 1)
+    for k in range(m - 1):
+        slopes[k] = (column[k + 1] - column[k]) / (t[k + 1] - t[k])
+    for i in range(grid.shape[0]):
+        j, g = segment[i], grid[i]
+        if j < 0:
+            out[i] = column[0]
+        elif j == m - 1 or t[j] == g:
+            out[i] = column[j]
+        else:
+            value = slopes[j] * (g - t[j]) + column[j]
+            if np.isnan(value):  # as NumPy: from the other end, then the common value
+                value = slopes[j] * (g - t[j + 1]) + column[j + 1]
+                if np.isnan(value) and column[j] == column[j + 1]:
+                    value = column[j]
+            out[i] = value
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,25 +252,31 @@ class CaseSet:
         rejected: Sequence[Rejection] = (),
         strict: bool = False,
         validated: bool = False,
+        samples: Sequence[Resampled] | None = None,
     ) -> CaseSet:
         """Validate, resample and pack cases.
 
         A case that fails validation is rejected with its reason (or, with ``strict=True``, its
         error is raised). Duplicate case ids are rejected too: the second one is listed.
         ``validated``: every case has passed :meth:`Case.validate` already (as the paper filter's
-        cases have), so it is not repeated.
+        cases have), so it is not repeated. ``samples``: :func:`resample_case` ``(case, dt)`` of
+        each case, in order, where the caller has them already (as the paper filter has).
         """
         admitted: list[Case] = []
         resampled: list[Resampled] = []
         rejections = list(rejected)
         seen: set[str] = set()
-        for case in cases:
+        cases = list(cases)
+        if samples is not None and len(samples) != len(cases):
+            raise ValueError(f"{len(samples)} samples for {len(cases)} cases")
+        shapes = None if validated else obstruction_shapes(cases)
+        for i, case in enumerate(cases):
             try:
-                if not validated:
-                    case.validate()
+                if shapes is not None:
+                    case.validate(shapes[i])
                 if case.case_id in seen:
                     raise InputError("duplicate case_id in the case set", case=case.case_id, file=case.source or None)
-                sample = resample_case(case, dt)
+                sample = resample_case(case, dt) if samples is None else samples[i]
                 if sample.ego["x"].shape[0] < 2:
                     raise InputError(
                         f"the recordings overlap for less than one {dt * 1000:g} ms step",
@@ -190,7 +300,7 @@ class CaseSet:
         width = int(lengths.max()) if n else 1
 
         def padded(part: str, name: str) -> np.ndarray:
-            out = np.zeros((n, width))
+            out = np.empty((n, width))
             for i, s in enumerate(samples):
                 column = getattr(s, part)[name]
                 out[i, : column.shape[0]] = column
@@ -198,20 +308,11 @@ class CaseSet:
             return out
 
         arrays = {f"{prefix}_{name}": padded(part, name) for prefix, part in (("ego", "ego"), ("opp", "opp")) for name in ("x", "y", "psi", "v", "a")}
+        # the padding repeats the last sample: its steps are 0, and the running sum stays put
         ego_s = np.zeros((n, width))
-        for i in range(n):
-            m = lengths[i]
-            steps = np.hypot(np.diff(arrays["ego_x"][i, :m]), np.diff(arrays["ego_y"][i, :m]))
-            ego_s[i, 1:m] = np.cumsum(steps)
-            ego_s[i, m:] = ego_s[i, m - 1]
-        k_contact = np.zeros(n, dtype=np.int64)
-        recorded = np.zeros(n, dtype=bool)
-        for i, (case, s) in enumerate(zip(cases, samples)):
-            k = first_overlap_index(
-                s.ego, s.opp, (case.ego.length_m, case.ego.width_m), (case.opponent.length_m, case.opponent.width_m)
-            )
-            recorded[i] = k is not None
-            k_contact[i] = k if k is not None else lengths[i] - 1
+        np.cumsum(np.hypot(np.diff(arrays["ego_x"], axis=1), np.diff(arrays["ego_y"], axis=1)), axis=1, out=ego_s[:, 1:])
+        recorded = np.array([s.contact is not None for s in samples], dtype=bool)
+        k_contact = np.array([lengths[i] - 1 if s.contact is None else s.contact for i, s in enumerate(samples)], dtype=np.int64)
         poly_offsets = [0]
         vertex_offsets = [0]
         vertices: list[np.ndarray] = []
