@@ -238,11 +238,13 @@ def _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r
     """Simulate one pair into ``out`` (an output row); with ``record``, every signal into ``rec``
     (steps x signals, rows up to the last step). Returns the number of steps run.
 
-    ``record`` and ``sampled`` are compiled as constants (one specialisation each way): the batch
-    version carries none of the recording code, and without ``sampled`` (every configuration
-    ``cv``) none of the sampled predictions'."""
+    ``record`` is compiled as a constant (one specialisation each way): the batch version carries
+    none of the recording code. ``sampled`` is ``None`` where every configuration predicts with
+    ``cv``, else ``True``: numba drops the branches of a test ``sampled is None`` by the argument's
+    type before it types their calls, so the ``cv`` specialisations neither carry nor compile the
+    sampled predictions (a constant ``False`` would only be folded after every call was compiled:
+    the sampled geometry took 10 of the 23 s of compiling the ``cv`` batch kernel)."""
     nb.literally(record)
-    nb.literally(sampled)
     dt = g[G_DT]
     circle = g[G_FRICTION_CIRCLE] > 0.5
     gravity = g[G_G]
@@ -284,7 +286,7 @@ def _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r
     aeb_fitted = st[AEB, S_FITTED] > 0.5
     pb_fitted = st[PB, S_FITTED] > 0.5
     uses_onboard = record or aeb_fitted or (pb_fitted and g[G_PB_ONBOARD] > 0.5)
-    model = int(g[G_MODEL]) if sampled else CV
+    model = CV if sampled is None else int(g[G_MODEL])
     uses_v2x = record or pb_fitted or model == INTENT  # intent: the opponent's path arrives over V2X
     motion = np.zeros(N_MOTION)  # the predicted motions of a sampled model (set per step, see the stage loop)
 
@@ -375,7 +377,7 @@ def _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r
                 continue
             if not known and not record and waits_for_detection(summary, stage, st[stage, S_TTE] > 0.5):
                 continue
-            if model == CV:
+            if sampled is None or model == CV:
                 if ttc < 0.0:
                     ttc = _time_to_collision(g, dx, dy, ce, se, co, so, ehl, ehw, ohl, ohw, v, ov)
                 if ttc < INF or record:  # without a predicted crash, x_crash and the TTB decide nothing
@@ -407,7 +409,7 @@ def _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r
             others_ok = predicted and ttc_ok and ttb_ok and accel_ok
             no_evade = False
             if (record and use_tte) or needs_tte(summary, stage, use_tte, known, others_ok, predicted and ttb_ok):
-                if model == CV:
+                if sampled is None or model == CV:
                     wx, wy = ov * co - v * ce, ov * so - v * se
                     no_evade = _no_time_to_evade(g, dx, dy, wx, wy, ce, se, co, so, ehl, ehw, ohl, ohw, scratch)
                 else:
@@ -474,7 +476,7 @@ def _record_one(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es
     """:func:`_run_pair` in recording mode (``cv``), called from compiled code: the constants are
     then resolved once, when this is compiled (and cached), not at every call from Python."""
     return _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r, ox_r, oy_r, opsi_r, ov_r, oa_r, os_r,
-                     el, ew, ol, ow, two_wheeler, mu, p_first, p_last, vertex_offsets, verts, boxes, out, psi_hist, True, False, rec)
+                     el, ew, ol, ow, two_wheeler, mu, p_first, p_last, vertex_offsets, verts, boxes, out, psi_hist, True, None, rec)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -510,7 +512,7 @@ def _run_batch(globals_, stages, pair_case, pair_config, keys, t0, n_samples, k_
         _run_pair(globals_[c], stages[c], keys[i], t0[i], n_samples[i], k_contact[i],
                   ex[i], ey[i], epsi[i], ev[i], ea[i], es[i], ox[i], oy[i], opsi[i], ov[i], oa[i], opp_s[i],
                   el[i], ew[i], ol[i], ow[i], two_wheeler[i], mu[i],
-                  poly_offsets[i], poly_offsets[i + 1], vertex_offsets, verts, boxes, out[p], psi_hist, False, False, no_record)
+                  poly_offsets[i], poly_offsets[i + 1], vertex_offsets, verts, boxes, out[p], psi_hist, False, None, no_record)
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
