@@ -4,7 +4,8 @@
 mode, each for ``cv`` and for the sampled prediction models. The conftest runs the two in
 parallel processes once, before pytest-xdist's workers start: otherwise, on a fresh checkout,
 both workers compile the same specialisations at the same time (each about a minute of CPU).
-Split by mode the two take about 43 s on two cores; split by model, 55 s.
+Split by mode the two took about 43 s on two cores and split by model 55 s (measured before the
+cv kernels stopped compiling the sampled geometry).
 """
 
 from __future__ import annotations

@@ -50,7 +50,8 @@ def contact_zones(case: Case, sample: Resampled | None = None) -> tuple[str, str
     sample = resample_case(case) if sample is None else sample
     if sample.contact is None:
         return None
-    return _faces_of([_probe_poses(sample.ego, sample.opp, sample.contact, _sizes(case))], [_sizes(case)])[0]
+    sizes = _sizes(case)
+    return _faces_of([_probe_poses(sample.ego, sample.opp, sample.contact, sizes)], [sizes])[0]
 
 
 def _sizes(case: Case) -> tuple[tuple[float, float], tuple[float, float]]:
