@@ -159,7 +159,7 @@ def run_study(
                 from .report.drawing import start_server
 
                 start_server()  # the drawing pool's forkserver imports matplotlib while the cases load
-            run, runner = simulate_study(study, store=store, **options)
+            run, runner = simulate_study(study, store=store, recording=report, **options)
             results = StudyResults.of(run)
             if report:
                 timings = write_deliverables(results, store, workers=_figure_workers(runner))

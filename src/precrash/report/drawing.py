@@ -17,7 +17,6 @@ the figures use :class:`matplotlib.figure.Figure` directly, never pyplot's state
 from __future__ import annotations
 
 import signal
-import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -32,53 +31,15 @@ from ..parallel import die_with_parent, process_context
 PRELOAD = ("precrash.report.drawing_preload", "precrash.study.executors")
 
 
-def start_server(warm_recording: bool = True) -> None:
+def start_server() -> None:
     """Start the forkserver of the drawing pool now, in the background (a no-op where the
-    platform has no forkserver); it imports :data:`PRELOAD` while this process goes on.
-
-    With ``warm_recording``, where numba's cache does not hold the kernel's recording mode yet (a
-    fresh install), one process from it also runs that mode once (:func:`warm_recording_kernel`),
-    so that numba compiles it, and writes its cache, on the core that the loading of the cases and
-    the compilation of the batch kernel leave idle, instead of when the first case picture is due.
-    """
+    platform has no forkserver); it imports :data:`PRELOAD` while this process goes on."""
     context = process_context(PRELOAD)
     if context.get_start_method() != "forkserver":
         return
     from multiprocessing import forkserver
 
     forkserver.ensure_running()  # returns at once: the server imports PRELOAD on its own
-    if warm_recording and not recording_kernel_cached():
-        # starting a process waits until the server has imported PRELOAD: a thread waits instead of this one
-        warm = context.Process(target=warm_recording_kernel, name="precrash-warm-recording", daemon=True)
-        threading.Thread(target=warm.start, name="precrash-start-warm-recording", daemon=True).start()
-
-
-def recording_kernel_cached() -> bool:
-    """Whether numba's cache holds the recording kernel already (its index file is there; a stale
-    one only means that the first picture compiles it). Unknown (another numba): False."""
-    from pathlib import Path
-
-    from ..engine import kernel
-
-    index = getattr(getattr(getattr(kernel._record_one, "_cache", None), "_cache_file", None), "_index_path", None)
-    return isinstance(index, str) and Path(index).is_file()
-
-
-def warm_recording_kernel() -> None:
-    """Record one run of the first case of the embedded default set: numba compiles the recording
-    kernel (or loads it from its cache). Its types are those of every case set and configuration."""
-    die_with_parent()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    from ..cases.caseset import CaseSet
-    from ..cases.sources import default_cases
-    from ..engine.kernel import record_pair
-    from ..systems.brakes import configure
-
-    try:
-        config = configure("two-stage", "1R1V")
-        record_pair(CaseSet.from_cases(default_cases()[:1], dt=config.plant.dt_s), 0, config)
-    except Exception:  # only a head start: the first picture compiles whatever this did not
-        pass
 
 
 def _init_worker() -> None:

@@ -19,12 +19,13 @@ from typing import Any
 
 import pandas as pd
 
+from ..engine import compile_ahead
 from ..errors import ConfigurationError, PrecrashError
 from ..progress import progress_bar
 from ..schema import conform
 from ..version import __version__
 from .casespec import CASES, CaseSpec, fingerprint
-from .executors import DEFAULT_CHUNK_SIZE, Chunk, Job, make_executor, plan_chunks, warm_up
+from .executors import DEFAULT_CHUNK_SIZE, Chunk, Job, cores, make_executor, plan_chunks, warm_up
 from .guard import check_main_guard
 from .model import Study, as_study
 from .results import StudyRun
@@ -71,6 +72,7 @@ def simulate_study(
     chunk_size: int | None = None,
     progress: bool | None = None,
     on_chunk: Callable[[Chunk], None] | None = None,
+    recording: bool = False,
 ) -> tuple[StudyRun, Any]:
     """Plan a study, simulate what ``store`` does not hold yet, and store it.
 
@@ -80,6 +82,8 @@ def simulate_study(
             plan and parts are verified first; damaged or missing ones are written again.
         workers, executor, scheduler, chunk_size, progress, on_chunk: as for
             :func:`precrash.run_study`.
+        recording: the report will record runs (its case pictures): where numba's cache lacks
+            the kernels, their recording mode is compiled too (:mod:`precrash.engine.compile_ahead`).
 
     Returns the runs and the executor that ran them. The outcome rows are identical whatever
     the executor, the number of workers and the chunk size.
@@ -97,8 +101,18 @@ def simulate_study(
         tuple(study.cases.case_ids) if study.cases.case_ids is not None else None,
         steps.pop(),
     )
+    # On a fresh install another core compiles the batch kernel while this one loads the cases
+    # (not where the study was asked to keep to one thread).
+    compiling = None
+    if workers != 1 and getattr(executor, "kind", executor) != "serial" and cores() > 1:
+        compiling = compile_ahead.start((p.configuration.prediction.model for p in planned), recording)
     loading = time.perf_counter()
-    cases = spec.load()
+    try:
+        cases = spec.load()
+    except BaseException:
+        if compiling is not None:
+            compiling.cancel()
+        raise
     load_s = time.perf_counter() - loading
     rejected = [{"case_id": r.case_id, "source": r.source, "reason": r.reason} for r in cases.rejected]
     if len(cases) == 0:
@@ -147,6 +161,10 @@ def simulate_study(
     runs_done = sum(c.n_runs for c in chunks if c.index in done)
     description = f"{len(cases)} cases x {len(planned)} configurations"
     job = Job(spec, cases_fingerprint, tuple(p.configuration for p in planned))
+    if compiling is not None and todo:
+        compiling.finish(cases)
+    elif compiling is not None:
+        compiling.cancel()
     if todo:
         check_main_guard(runner)
         if getattr(runner, "kind", "") in ("local", "dask"):  # executors whose workers are other processes
