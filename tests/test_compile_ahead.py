@@ -25,7 +25,7 @@ class FakeProcess:
     def poll(self):
         return 0 if self.ended else None
 
-    def wait(self):
+    def wait(self, timeout=None):
         self.ended = True
         return 0
 
@@ -70,6 +70,24 @@ def test_finish_compiles_this_process_share_on_the_loaded_cases_then_waits(defau
     process = FakeProcess([])
     Compilation(process, ["batch:cv"], ["record:cv"]).finish(default_cases.subset([0, 1]))
     assert compiled == [("record:cv", 2)] and process.ended
+
+
+def test_without_an_interpreter_to_start_nothing_is_compiled_ahead(monkeypatch):
+    monkeypatch.setattr(compile_ahead, "cached", lambda name: False)
+
+    def no_interpreter(*args, **options):
+        raise FileNotFoundError(sys.executable)
+
+    monkeypatch.setattr(compile_ahead.subprocess, "Popen", no_interpreter)
+    assert compile_ahead.start(["cv"], recording=True) is None
+
+
+def test_finish_ends_a_process_that_outlasts_the_wait_limit(default_cases, monkeypatch):
+    monkeypatch.setattr(compile_ahead, "WAIT_LIMIT_S", 0.2)
+    process = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    started = time.perf_counter()
+    Compilation(process, ["batch:cv"], []).finish(default_cases)
+    assert process.poll() is not None and time.perf_counter() - started < 30
 
 
 def test_the_compiling_process_compiles_its_kernels_and_ignores_what_it_cannot_do():

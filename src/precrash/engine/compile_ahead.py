@@ -23,6 +23,9 @@ from collections.abc import Iterable
 
 #: The kernels, by name: (batch or record, prediction models cv or sampled).
 KERNELS = ("batch:cv", "batch:sampled", "record:cv", "record:sampled")
+#: How long :meth:`Compilation.finish` waits for the other process at most [s] (a compilation
+#: takes seconds to a minute); past it, the process is ended and the first call compiles.
+WAIT_LIMIT_S = 600.0
 
 
 def _dispatcher(name: str):
@@ -66,7 +69,10 @@ class Compilation:
         if len(cases):
             for name in self.here:
                 compile_kernel(name, cases)
-        self.process.wait()
+        try:
+            self.process.wait(timeout=WAIT_LIMIT_S)
+        except subprocess.TimeoutExpired:
+            self.cancel()
 
     def cancel(self) -> None:
         """End the other process (nothing is left to simulate)."""
@@ -84,10 +90,13 @@ def start(models: Iterable[str], recording: bool) -> Compilation | None:
         return None
     elsewhere = [name for name in missing if name.startswith("batch:")] or missing
     here = [name for name in missing if name not in elsewhere]
-    process = subprocess.Popen(
-        [sys.executable, "-m", __name__, str(os.getpid()), *elsewhere],
-        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )
+    try:
+        process = subprocess.Popen(
+            [sys.executable, "-m", __name__, str(os.getpid()), *elsewhere],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )
+    except OSError:  # no interpreter to start (an embedded Python): every kernel compiles where it is first called
+        return None
     return Compilation(process, elsewhere, here)
 
 
