@@ -64,8 +64,9 @@ class Compilation:
         self.process, self.elsewhere, self.here = process, elsewhere, here
 
     def finish(self, cases) -> None:
-        """Compile this process's share on the loaded ``cases`` (a :class:`~precrash.cases.caseset.CaseSet`
-        of at least one case), then wait until the other process has ended."""
+        """Compile this process's share on the loaded ``cases`` (a :class:`~precrash.cases.caseset.CaseSet`;
+        without a case, the share is left to the first call), then wait until the other process
+        has ended (at most :data:`WAIT_LIMIT_S`)."""
         if len(cases):
             for name in self.here:
                 compile_kernel(name, cases)
@@ -75,7 +76,8 @@ class Compilation:
             self.cancel()
 
     def cancel(self) -> None:
-        """End the other process (nothing is left to simulate)."""
+        """End the other process now (nothing is left to simulate, the cases failed to load, or it
+        took too long)."""
         if self.process.poll() is None:
             self.process.kill()
             self.process.wait()
