@@ -137,3 +137,40 @@ def test_a_study_on_an_empty_numba_cache_gives_the_warm_outcomes_and_leaves_ever
     warm = precrash.run_study(study, out=None, progress=False).outcomes
     cold = precrash.load_results(out).outcomes
     pd.testing.assert_frame_equal(cold.reset_index(drop=True), warm.reset_index(drop=True))
+
+
+def _study(tmp_path, source: str):
+    path = tmp_path / "study.toml"
+    path.write_text(f'name = "ahead"\n[cases]\nsource = "{source}"\ncase_ids = ["SYN0001", "SYN0004"]\n'
+                    '[[sweep]]\nlabel = "ahead"\nsystems = ["aeb"]\nsensor_sets = ["1R1V"]\n')
+    return path
+
+
+def test_the_study_waits_for_the_compiling_process_before_it_simulates(tmp_path, monkeypatch):
+    from precrash.study import runner
+
+    processes = []
+
+    def start(models, recording):
+        processes.append(subprocess.Popen([sys.executable, "-c", "import time; time.sleep(1)"]))
+        return Compilation(processes[-1], ["batch:cv"], [])
+
+    monkeypatch.setattr(runner.compile_ahead, "start", start)
+    run, _ = runner.simulate_study(_study(tmp_path, "default"), progress=False)
+    assert len(run.outcomes) == 2 and processes[0].returncode == 0  # waited for, not killed
+
+
+def test_the_compiling_process_is_ended_when_the_cases_fail_to_load(tmp_path, monkeypatch):
+    from precrash.errors import PrecrashError
+    from precrash.study import runner
+
+    processes = []
+
+    def start(models, recording):
+        processes.append(subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"]))
+        return Compilation(processes[-1], ["batch:cv"], [])
+
+    monkeypatch.setattr(runner.compile_ahead, "start", start)
+    with pytest.raises(PrecrashError):
+        runner.simulate_study(_study(tmp_path, str(tmp_path / "missing.npz")), progress=False)
+    assert processes[0].poll() is not None

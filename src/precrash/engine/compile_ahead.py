@@ -20,9 +20,15 @@ import os
 import subprocess
 import sys
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
-#: The kernels, by name: (batch or record, prediction models cv or sampled).
-KERNELS = ("batch:cv", "batch:sampled", "record:cv", "record:sampled")
+if TYPE_CHECKING:
+    from ..cases.caseset import CaseSet
+
+#: The kernels by name (the batch kernel or the recording mode, for cv or for the sampled
+#: prediction models): their function in :mod:`.kernel`.
+KERNELS = {"batch:cv": "_run_batch", "batch:sampled": "_run_batch_sampled", "record:cv": "_record_one",
+           "record:sampled": "_record_one_sampled"}
 #: How long :meth:`Compilation.finish` waits for the other process at most [s] (a compilation
 #: takes seconds to a minute); past it, the process is ended and the first call compiles.
 WAIT_LIMIT_S = 600.0
@@ -31,12 +37,7 @@ WAIT_LIMIT_S = 600.0
 def _dispatcher(name: str):
     from . import kernel
 
-    return {
-        "batch:cv": kernel._run_batch,
-        "batch:sampled": kernel._run_batch_sampled,
-        "record:cv": kernel._record_one,
-        "record:sampled": kernel._record_one_sampled,
-    }[name]
+    return getattr(kernel, KERNELS[name])
 
 
 def cached(name: str) -> bool:
@@ -63,7 +64,7 @@ class Compilation:
     def __init__(self, process: subprocess.Popen, elsewhere: list[str], here: list[str]):
         self.process, self.elsewhere, self.here = process, elsewhere, here
 
-    def finish(self, cases) -> None:
+    def finish(self, cases: CaseSet) -> None:
         """Compile this process's share on the loaded ``cases`` (a :class:`~precrash.cases.caseset.CaseSet`;
         without a case, the share is left to the first call), then wait until the other process
         has ended (at most :data:`WAIT_LIMIT_S`)."""
@@ -102,7 +103,7 @@ def start(models: Iterable[str], recording: bool) -> Compilation | None:
     return Compilation(process, elsewhere, here)
 
 
-def compile_kernel(name: str, cases=None) -> None:
+def compile_kernel(name: str, cases: CaseSet | None = None) -> None:
     """Compile the kernel ``name`` (or load it from numba's cache): a batch kernel on an empty case
     set, a recording mode on the first of ``cases`` (default: the first embedded default case)."""
     import numpy as np

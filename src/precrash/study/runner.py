@@ -109,15 +109,15 @@ def simulate_study(
     loading = time.perf_counter()
     try:
         cases = spec.load()
+        load_s = time.perf_counter() - loading
+        rejected = [{"case_id": r.case_id, "source": r.source, "reason": r.reason} for r in cases.rejected]
+        if len(cases) == 0:
+            reasons = "; ".join(f"{r['case_id']}: {r['reason']}" for r in rejected[:5])
+            raise PrecrashError(f"no usable case in {study.cases.source!r}" + (f" ({reasons})" if reasons else ""))
     except BaseException:
         if compiling is not None:
             compiling.cancel()
         raise
-    load_s = time.perf_counter() - loading
-    rejected = [{"case_id": r.case_id, "source": r.source, "reason": r.reason} for r in cases.rejected]
-    if len(cases) == 0:
-        reasons = "; ".join(f"{r['case_id']}: {r['reason']}" for r in rejected[:5])
-        raise PrecrashError(f"no usable case in {study.cases.source!r}" + (f" ({reasons})" if reasons else ""))
     cases_fingerprint = fingerprint(cases)
     CASES.prime(spec, cases, cases_fingerprint)
 
