@@ -146,31 +146,34 @@ def _study(tmp_path, source: str):
     return path
 
 
-def test_the_study_waits_for_the_compiling_process_before_it_simulates(tmp_path, monkeypatch):
+def _sleeping_compilation(monkeypatch, seconds: float) -> list[subprocess.Popen]:
+    """The runner's compile_ahead.start gives a process that sleeps ``seconds``; returns the
+    list of the processes started."""
     from precrash.study import runner
 
-    processes = []
+    processes: list[subprocess.Popen] = []
 
     def start(models, recording):
-        processes.append(subprocess.Popen([sys.executable, "-c", "import time; time.sleep(1)"]))
+        processes.append(subprocess.Popen([sys.executable, "-c", f"import time; time.sleep({seconds})"]))
         return Compilation(processes[-1], ["batch:cv"], [])
 
     monkeypatch.setattr(runner.compile_ahead, "start", start)
-    run, _ = runner.simulate_study(_study(tmp_path, "default"), progress=False)
+    return processes
+
+
+def test_the_study_waits_for_the_compiling_process_before_it_simulates(tmp_path, monkeypatch):
+    from precrash.study.runner import simulate_study
+
+    processes = _sleeping_compilation(monkeypatch, 1)
+    run, _ = simulate_study(_study(tmp_path, "default"), progress=False)
     assert len(run.outcomes) == 2 and processes[0].returncode == 0  # waited for, not killed
 
 
 def test_the_compiling_process_is_ended_when_the_cases_fail_to_load(tmp_path, monkeypatch):
     from precrash.errors import PrecrashError
-    from precrash.study import runner
+    from precrash.study.runner import simulate_study
 
-    processes = []
-
-    def start(models, recording):
-        processes.append(subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"]))
-        return Compilation(processes[-1], ["batch:cv"], [])
-
-    monkeypatch.setattr(runner.compile_ahead, "start", start)
+    processes = _sleeping_compilation(monkeypatch, 60)
     with pytest.raises(PrecrashError):
-        runner.simulate_study(_study(tmp_path, str(tmp_path / "missing.npz")), progress=False)
+        simulate_study(_study(tmp_path, str(tmp_path / "missing.npz")), progress=False)
     assert processes[0].poll() is not None
