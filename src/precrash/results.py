@@ -23,7 +23,7 @@ from .files import DISK_FULL, disk_full_message
 from .report.html import Section
 from .report.paper_comparison import PaperComparison, paper_comparison
 from .report.tables import Table, paper_tables, summary_table
-from .study.executors import Chunk
+from .study.executors import Chunk, one_thread
 from .study.guard import check_main_guard_early
 from .study.model import Study
 from .study.results import StudyRun, read_run
@@ -148,7 +148,7 @@ def run_study(
         run, _ = simulate_study(study, **options)
         return StudyResults.of(run)
     wall_started = time.perf_counter()
-    draw_in_processes = report and workers != 1 and getattr(executor, "kind", executor) != "serial"
+    draw_in_processes = report and not one_thread(workers, executor)
     if draw_in_processes:
         check_main_guard_early("local", None, None)  # the drawing pool starts processes, whichever executor simulates
     store = ResultsStore(out)

@@ -30,6 +30,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -181,6 +182,12 @@ def _numba_threads(n: int):
         yield
     finally:
         numba.set_num_threads(before)
+
+
+def one_thread(workers: int | None, executor: Any) -> bool:
+    """Whether a run was asked to keep to one thread (``workers=1`` or the serial executor, by
+    name or as an object): then it starts no process of its own besides the simulation's."""
+    return workers == 1 or getattr(executor, "kind", executor) == "serial"
 
 
 def cores() -> int:

@@ -25,7 +25,7 @@ from ..progress import progress_bar
 from ..schema import conform
 from ..version import __version__
 from .casespec import CASES, CaseSpec, fingerprint
-from .executors import DEFAULT_CHUNK_SIZE, Chunk, Job, cores, make_executor, plan_chunks, warm_up
+from .executors import DEFAULT_CHUNK_SIZE, Chunk, Job, cores, make_executor, one_thread, plan_chunks, warm_up
 from .guard import check_main_guard
 from .model import Study, as_study
 from .results import StudyRun
@@ -104,7 +104,7 @@ def simulate_study(
     # On a fresh install another core compiles the batch kernel while this one loads the cases
     # (not where the study was asked to keep to one thread).
     compiling = None
-    if workers != 1 and getattr(executor, "kind", executor) != "serial" and cores() > 1:
+    if not one_thread(workers, executor) and cores() > 1:
         compiling = compile_ahead.start((p.configuration.prediction.model for p in planned), recording)
     loading = time.perf_counter()
     try:
