@@ -67,3 +67,10 @@ def varied() -> CaseSet:
 @pytest.fixture(scope="session")
 def paper_configs():
     return {name: configure(name, "1R1V", v2x_ttc_s=2.0) for name in ("none", "aeb", "v2x", "two-stage")}
+
+
+@pytest.fixture(scope="session")
+def paper_preset():
+    """The paper preset run on the whole default set, in memory (about 23,000 runs: once per
+    session and worker; its tests share the xdist group "paper-preset")."""
+    return precrash.run_study("paper", workers=1, progress=False)

@@ -63,8 +63,6 @@ SUBSTITUTIONS: dict[str, str] = {
     # the calibration of the default set (8 minutes): one tiny round, a regenerated set of 20 cases, written here
     "--pool 3000 --rounds 3 --maxiter 100 --popsize 8": "--pool 30 --rounds 1 --maxiter 1 --popsize 2 --n 20",
     "src/precrash/data/synthetic_calibration.json": "synthetic_calibration.json",
-    "src/precrash/study/presets/paper.toml": "paper-preset.toml",
-    "src/precrash/study/presets/prediction.toml": "prediction-preset.toml",
     # your own trajectory tables: the example of docs/data-formats.md
     "my-trajectories/": str(ROOT / "tests" / "data" / "trajectory-tables") + "/",
     # make's recipes are printed, not run (make test would run this suite; make run is the
@@ -109,9 +107,6 @@ def write_stand_ins(folder: Path) -> None:
         if "pb.ttc_threshold_s" in sweep["parameters"]:
             sweep["parameters"]["pb.ttc_threshold_s"] = [2.0]
     (folder / "paper-small.toml").write_text(_toml(paper), encoding="utf-8")
-    for name in ("paper", "prediction"):  # calibrate --preset rewrites them
-        preset_file = ROOT / "src" / "precrash" / "study" / "presets" / f"{name}.toml"
-        (folder / f"{name}-preset.toml").write_text(preset_file.read_text(encoding="utf-8"), encoding="utf-8")
     small = {"name": "small", "description": "one case, two configurations",
              "cases": {"source": "default", "case_ids": ["SYN0005"]},
              "sweep": [{"label": "grid", "systems": ["aeb", "two-stage"], "sensor_sets": ["1R1V"], "v2x_ttc_s": [2.0]}]}

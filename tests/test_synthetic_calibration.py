@@ -144,26 +144,36 @@ def test_the_shipped_record_holds_the_search():
     assert isinstance(search["seed"], int) and search["rounds"]
 
 
-@pytest.mark.parametrize("name", ["paper", "prediction"])
-def test_the_default_set_presets_use_the_calibrated_tte_lateral_acceleration(name):
-    text = resources.files("precrash").joinpath(f"study/presets/{name}.toml").read_text(encoding="utf-8")
-    assert tomllib.loads(text)["parameters"]["evasion"]["lat_accel_mps2"] == cal.EVADE_LAT_ACCEL_MPS2
+def test_the_calibrated_tte_lateral_acceleration_is_the_model_default():
+    """The value the calibration chose is the component's default (read from the shipped record),
+    named as coming from the calibration; no preset restates it."""
+    from precrash.systems.components import Evasion
+    from precrash.systems.parameters import SETTINGS
+
+    shipped = json.loads(resources.files("precrash").joinpath("data/synthetic_calibration.json").read_text(encoding="utf-8"))
+    assert Evasion().lat_accel_mps2 == float(shipped["evade_lat_accel_mps2"]) == cal.EVADE_LAT_ACCEL_MPS2
+    assert SETTINGS["evasion.lat_accel_mps2"].default == cal.EVADE_LAT_ACCEL_MPS2
+    assert SETTINGS["evasion.lat_accel_mps2"].source == "calibration"
+    for name in ("paper", "prediction"):
+        text = resources.files("precrash").joinpath(f"study/presets/{name}.toml").read_text(encoding="utf-8")
+        assert "lat_accel_mps2" not in json.dumps(tomllib.loads(text)), name
 
 
 # -- the command -----------------------------------------------------------------------------------
 def test_a_tiny_calibration_runs_and_writes_a_record(tmp_path):
-    out, store, preset = tmp_path / "calibration.json", tmp_path / "cases.npz", tmp_path / "paper.toml"
-    preset.write_text("[parameters]\nevasion.lat_accel_mps2 = 6.0\n", encoding="utf-8")
+    out, store = tmp_path / "calibration.json", tmp_path / "cases.npz"
     result = CliRunner().invoke(app, [
         "cases", "calibrate", "--pool", "12", "--rounds", "2", "--maxiter", "1", "--popsize", "1", "--seed", "3",
-        "--n", "6", "--set-seed", "9", "--out", str(out), "--store", str(store), "--preset", str(preset),
+        "--n", "6", "--set-seed", "9", "--out", str(out), "--store", str(store),
     ])  # fmt: skip
     assert result.exit_code == 0, result.output
     record = json.loads(out.read_text(encoding="utf-8"))
     assert len(record["search"]["rounds"]) == 2 and record["search"]["rounds"][0]["evaluations"] > 0
     assert len(record["search"]["final_error_pts"]) == 18
     assert record["evade_lat_accel_mps2"] in free.EVADE_LAT_ACCEL_GRID
-    assert tomllib.loads(preset.read_text())["parameters"]["evasion"]["lat_accel_mps2"] == record["evade_lat_accel_mps2"]
+    # a record written elsewhere does not move the model's default, and the command says where it lives
+    assert f"this record chose {record['evade_lat_accel_mps2']:g} m/s^2" in result.output
+    assert "synthetic_calibration.json" in result.output
     for table, values in record["population"]["shares"].items():
         assert math.isclose(sum(values.values()), 1.0, abs_tol=1e-9), table
     assert store.is_file()
@@ -226,7 +236,7 @@ def test_the_comparison_marks_targets_only_on_the_default_set():
     assert comparison.checks()["targets_n"] == 18
 
 
-# -- the study's own parameters (how the paper preset gets the calibrated TTE value) ------------------
+# -- the study's own parameters (one value for every configuration of a study) ------------------------
 def test_study_parameters_apply_to_every_configuration_without_changing_labels():
     from precrash.errors import InputError
     from precrash.study.model import study_from_dict

@@ -184,14 +184,16 @@ def simulate(
 
 @app.command("settings")
 def settings_command() -> None:
-    """List every setting: flat name (for --set and study files), default, unit and meaning."""
+    """List every setting: flat name (for --set and study files), default, kind, meaning, unit and
+    where the default comes from (the paper, a MODEL.md or precrash decision, or the calibration
+    of the synthetic default set)."""
     from .systems.parameters import SETTINGS
     from .vocabulary import format_value
 
     for spec in SETTINGS.values():
         kind = "|".join(spec.choices) if spec.choices else spec.kind.__name__
         unit = f" [{spec.unit}]" if spec.unit else ""
-        typer.echo(f"{spec.name:34s} {format_value(spec.default):>8s}  {kind:6s} {spec.doc}{unit}")
+        typer.echo(f"{spec.name:34s} {format_value(spec.default):>8s}  {kind:6s} {spec.doc}{unit}; default from: {spec.origin}")
 
 
 # -- cases info / cases convert ------------------------------------------------------------------
@@ -349,14 +351,17 @@ def cases_calibrate(
     out: Path = typer.Option(..., "--out", help="calibration record to write (.json; the shipped one is src/precrash/data/synthetic_calibration.json)"),
     store: Path | None = typer.Option(None, "--store", help="also write the regenerated case set here (.npz)"),
     cache: Path | None = typer.Option(None, "--cache", help="folder to keep the simulated pools in (a rerun with the same settings reads them)"),
-    preset: list[Path] = typer.Option([], "--preset", help="study preset whose evasion.lat_accel_mps2 line gets the calibrated value (repeatable: src/precrash/study/presets/paper.toml and prediction.toml)"),
 ) -> None:
-    """Calibrate the synthetic population to the paper's 18 cause shares (needs the 'calibrate' extra: scipy)."""
+    """Calibrate the synthetic population to the paper's 18 cause shares (needs the 'calibrate' extra: scipy).
+
+    The shipped record is also where the model's default of evasion.lat_accel_mps2 lives: written
+    there (--out src/precrash/data/synthetic_calibration.json), the chosen value is the default
+    of every command, the Python API and every preset."""
     try:
         import scipy  # noqa: F401
     except ImportError:
         raise PrecrashError("precrash cases calibrate needs scipy: pip install 'precrash[calibrate]'") from None
-    from .cases.synthetic.calibrate import Settings, calibrate, finish, set_preset_evade, write_record
+    from .cases.synthetic.calibrate import Settings, calibrate, finish, write_record
 
     if out.suffix.lower() != ".json":
         raise PrecrashError(f"the calibration record must end in .json, not {out.name!r}")
@@ -368,9 +373,21 @@ def cases_calibrate(
     record = finish(record, n, set_seed, store, log=typer.echo)
     write_record(record, out)
     typer.echo(f"wrote {out}")
-    for path in preset:
-        set_preset_evade(path, record["evade_lat_accel_mps2"])
-        typer.echo(f"wrote evasion.lat_accel_mps2 = {record['evade_lat_accel_mps2']:g} into {path}")
+    typer.echo(shipped_record_note(out, record["evade_lat_accel_mps2"]))
+
+
+def shipped_record_note(out: Path, evade: float) -> str:
+    """Whether the record just written at ``out`` is the shipped one, which holds the model's
+    default of evasion.lat_accel_mps2, and what that default now is."""
+    from importlib import resources
+
+    from .systems.components import CALIBRATION_FILE
+
+    shipped = Path(str(resources.files("precrash").joinpath(CALIBRATION_FILE)))
+    if out.resolve() == shipped.resolve():
+        return f"the model's default evasion.lat_accel_mps2 is now {evade:g} m/s^2 (read from {shipped})"
+    return (f"the model's default evasion.lat_accel_mps2 is read from {shipped}; this record chose {evade:g} m/s^2: "
+            f"write the record there (--out) to make the calibration the default")
 
 
 @cases_app.command("plot")

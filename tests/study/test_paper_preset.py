@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import pytest
+
 import precrash
 
+#: pytest-xdist (make test: --dist loadgroup): the paper preset's run (tests/conftest.py) is shared with test_one_default.py.
+pytestmark = pytest.mark.xdist_group("paper-preset")
 
-def test_the_paper_preset_runs_on_the_default_set():
-    results = precrash.run_study("paper", workers=1, progress=False)
+
+def test_the_paper_preset_runs_on_the_default_set(paper_preset):
+    results = paper_preset
     manifest = results.manifest
     assert manifest["n_configurations"] == 23
     assert manifest["cases"]["n_cases"] + manifest["cases"]["n_rejected"] == len(precrash.load_cases("default"))

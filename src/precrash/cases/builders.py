@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from .caseset import DEFAULT_DT_S
 from .model import Case, Participant, Trajectory
 from .trajectory_kit import Motion, SpeedProfile, arc_path, first_touch_time, footprints_overlap
 
@@ -60,7 +61,7 @@ def arc_motion(x0: float, y0: float, psi0: float, *, speed_kmh: float, curvature
 
 
 def lay_on_grid(case_id: str, ego_motion, opp_motion, *, ego_size_m=DEFAULT_SIZE_M["car"], opp_size_m=DEFAULT_SIZE_M["car"],
-                opp_kind: str = "car", duration_s: float = 6.0, dt: float = 0.01, ego_wheelbase_m: float = 2.7,
+                opp_kind: str = "car", duration_s: float = 6.0, dt: float = DEFAULT_DT_S, ego_wheelbase_m: float = 2.7,
                 **case_fields) -> Case:
     """A Case from two motions (functions of tau giving :class:`~.trajectory_kit.States`, such as
     :func:`arc_motion`) that meet near tau = 0.
@@ -108,7 +109,7 @@ def crossing_case(
     ego_accel_duration_s: float = 0.0,
     opp_accel_mps2: float = 0.0,
     opp_accel_duration_s: float = 0.0,
-    dt: float = 0.01,
+    dt: float = DEFAULT_DT_S,
     weight: float = 1.0,
 ) -> Case:
     """A straight crossing crash (Euro NCAP CCCscp style when the angle is 90 degrees).

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from ..errors import InputError
 from .builders import lay_on_grid
+from .caseset import DEFAULT_DT_S
 from .model import Case
 from .ncap_layout import (
     BICYCLE_SPEED_KMH,
@@ -137,7 +138,7 @@ def ncap_cases(
     control_point: str = "front_axle",
     duration_s: float = DEFAULT_DURATION_S,
     mu: float = DEFAULT_MU,
-    dt: float = 0.01,
+    dt: float = DEFAULT_DT_S,
 ) -> list[Case]:
     """The test points of ``spec`` as cases (see the module docstring).
 

@@ -3,7 +3,8 @@
 Every field of every component (:mod:`precrash.systems.components`) has one flat name,
 ``<group>.<field>`` (``aeb.max_decel_mps2``, ``pb.ttc_threshold_s``, ``onboard.fov_deg``), used
 alike by ``--set NAME=VALUE``, the ``parameters`` of study files and the columns of the
-configurations table. :data:`SETTINGS` describes them (kind, default, unit, range, doc); a
+configurations table. :data:`SETTINGS` describes them (kind, default, unit, range, doc, where
+the default comes from); a
 name that is not one gets "did you mean".
 
 Python keywords cannot hold a dot, so :func:`precrash.simulate` and :func:`configure` take
@@ -26,7 +27,7 @@ from typing import Any, Literal
 from pydantic import ValidationError
 
 from ..errors import ConfigurationError
-from .components import GROUPS, Component
+from .components import GROUPS, SOURCES, Component
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,13 @@ class Setting:
     minimum: float | None
     maximum: float | None
     choices: tuple[str, ...] | None  #: the allowed values of a categorical setting
+    source: str  #: where the default comes from: a key of :data:`~precrash.systems.components.SOURCES`
+
+    @property
+    def origin(self) -> str:
+        """Where the default comes from, in words, e.g. "paper" or
+        "calibration (synthetic default set, synthetic_calibration.json)"."""
+        return SOURCES[self.source]
 
 
 def _kind_and_choices(annotation) -> tuple[type, tuple[str, ...] | None]:
@@ -80,6 +88,7 @@ def _generate() -> dict[str, Setting]:
                 name=f"{group}.{field}", group=group, field=field,
                 keyword=extra.get("legacy", f"{legacy_prefix}{field}"), kind=kind, default=info.default,
                 unit=extra.get("unit", ""), doc=info.description or "", minimum=low, maximum=high, choices=choices,
+                source=extra["source"],
             )
     return settings
 

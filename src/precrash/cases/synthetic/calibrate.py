@@ -28,7 +28,10 @@ How it searches, without regenerating a case set per candidate:
    all pools, so that the final estimate rests on cases drawn close to it.
 5. **Record.** The optimum (rounded to 0.001) is written to the calibration file; the default
    set is then regenerated from it and the two target configurations simulated on it, and the
-   measured errors are added to the record.
+   measured errors are added to the record. The shipped record
+   (``precrash/data/synthetic_calibration.json``) is also where the model's default of
+   ``evasion.lat_accel_mps2`` lives (:func:`precrash.systems.components.calibrated`): written
+   there, the chosen value is the default of every entry point.
 """
 
 from __future__ import annotations
@@ -36,7 +39,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -69,15 +71,18 @@ class Settings:
 
 
 def _aeb(evade: float):
+    """The AEB 1R/1V of the paper's Figure 4 (friction unknown, TTE) with the TTE lateral acceleration ``evade``."""
     from ...systems.brakes import configure
 
     return configure("aeb", "1R1V", friction_known=False, tte=True, evade_lat_accel_mps2=float(evade))
 
 
-def _v2x(evade: float):
+def _v2x():
+    """The V2X partial brake at 2 s of the paper's Figure 5 (friction unknown; it does not wait for
+    "no time to evade", so the TTE lateral acceleration does not apply to it)."""
     from ...systems.brakes import configure
 
-    return configure("v2x", "1R1V", v2x_ttc_s=2.0, friction_known=False, tte=True, evade_lat_accel_mps2=float(evade))
+    return configure("v2x", "1R1V", v2x_ttc_s=2.0, friction_known=False)
 
 
 def target_vector() -> tuple[list[str], np.ndarray]:
@@ -101,7 +106,7 @@ def measure_targets(caseset, evade: float) -> np.ndarray:
     """The 18 target quantities [%] measured on a case set (unweighted shares of the cases)."""
     from ...simulation import simulate_configurations
 
-    out = simulate_configurations(caseset, [_aeb(evade), _v2x(evade)], progress=False)
+    out = simulate_configurations(caseset, [_aeb(evade), _v2x()], progress=False)
     n = len(caseset)
     aeb = indicators(out.iloc[:n].reset_index(drop=True), "aeb").mean(axis=0)
     v2x = indicators(out.iloc[n:].reset_index(drop=True), "v2x").mean(axis=0)
@@ -214,7 +219,7 @@ def _simulate_pool(cases) -> tuple[np.ndarray, np.ndarray]:
     from ...simulation import simulate_configurations
 
     caseset = CaseSet.from_cases(cases, strict=True)
-    configs = [_aeb(a) for a in free.EVADE_LAT_ACCEL_GRID] + [_v2x(6.0)]
+    configs = [_aeb(a) for a in free.EVADE_LAT_ACCEL_GRID] + [_v2x()]
     out = simulate_configurations(caseset, configs, progress=False)
     n = len(caseset)
     blocks = [out.iloc[c * n : (c + 1) * n].reset_index(drop=True) for c in range(len(configs))]
@@ -381,13 +386,3 @@ def finish(record: dict, n: int, seed: int, store: Path | None, *, log: Callable
 def write_record(record: dict, path: Path) -> None:
     path.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
 
-
-_PRESET_LINE = re.compile(r"^evasion\.lat_accel_mps2 = .*$", re.MULTILINE)
-
-
-def set_preset_evade(path: Path, value: float) -> None:
-    """Write the calibrated TTE lateral acceleration into a study preset's ``[parameters]``."""
-    text = path.read_text(encoding="utf-8")
-    if len(_PRESET_LINE.findall(text)) != 1:
-        raise ValueError(f"{path}: expected one line 'evasion.lat_accel_mps2 = ...'")
-    path.write_text(_PRESET_LINE.sub(f"evasion.lat_accel_mps2 = {float(value)!r}", text), encoding="utf-8")

@@ -22,10 +22,8 @@ import json
 from dataclasses import dataclass
 from importlib import resources
 
+from ...systems.components import CALIBRATION_FILE
 from .population import Population
-
-#: The calibrated free assumptions (package data written by ``precrash cases calibrate``).
-CALIBRATION_FILE = "data/synthetic_calibration.json"
 
 
 def load_calibration() -> dict:
@@ -38,7 +36,8 @@ _CALIBRATED = load_calibration()
 _FREE_SHARES = _CALIBRATED["population"]["shares"]
 _FREE_CHANCES = _CALIBRATED["population"]["chances"]
 #: Lateral acceleration of the TTE evasive manoeuvre that the calibration chose [m/s^2] (the
-#: one model parameter the paper leaves unstated; MODEL.md's default is 6).
+#: one model parameter the paper leaves unstated): the model's default of
+#: ``evasion.lat_accel_mps2`` (:mod:`precrash.systems.components` reads it from the same record).
 EVADE_LAT_ACCEL_MPS2 = float(_CALIBRATED["evade_lat_accel_mps2"])
 
 
