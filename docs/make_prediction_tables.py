@@ -34,17 +34,14 @@ def steering_share(outcomes: pd.DataFrame) -> float:
 
 
 def default_set_table() -> str:
-    """The default set as the ``prediction`` preset runs it (the calibrated TTE lateral acceleration)."""
-    from precrash.study import preset
-
-    lateral = preset("prediction").parameters["evasion.lat_accel_mps2"]
+    """The default set as the ``prediction`` preset runs it (the model's defaults, as every table here)."""
     cases = precrash.load_cases("default", paper_filter=True)
     lines = ["| model | " + " | ".join(f"{name}: avoided / Ste" for name in SYSTEMS) + " |",
              "|---|" + "---|" * len(SYSTEMS)]
     for model in MODELS:
         cells = []
         for keywords in SYSTEMS.values():
-            out = precrash.simulate(cases, prediction_model=model, evade_lat_accel_mps2=lateral, progress=False, **keywords)
+            out = precrash.simulate(cases, prediction_model=model, progress=False, **keywords)
             cells.append(f"{100 * out['avoided'].mean():.1f} % / {steering_share(out):.1f} %")
         lines.append(f"| {model} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -62,8 +59,8 @@ def openpass_table() -> str:
     return "\n".join(lines)
 
 
-#: The NCAP grids also with the AEB that does not wait for "no time to evade": at turning speeds
-#: the evasion stays possible until too late, and the AEB with TTE avoids no point with any model.
+#: The NCAP grids also with the AEB that does not wait for "no time to evade" (at turning speeds
+#: an evasion stays possible until late, and the AEB with TTE loses points to TTE).
 NCAP_SYSTEMS = {**SYSTEMS, "AEB 1R/1V, no TTE": dict(system="aeb", sensor_set="1R1V", tte=False)}
 
 

@@ -265,7 +265,7 @@ def export_command(
     case: list[str] = typer.Option([], "--case", help="a case id to export (repeatable; default: every case)"),
     system: list[str] = typer.Option([], "--system", help="none, aeb, v2x or two-stage (repeatable; default: none, the recorded cases)"),
     sensor_set: str = SENSOR_SET,
-    v2x_ttc: float = V2X_TTC,
+    v2x_ttc: float | None = V2X_TTC,
     friction_known: bool = FRICTION_KNOWN,
     no_tte: bool = NO_TTE,
     set_: list[str] = SET,
