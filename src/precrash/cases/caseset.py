@@ -21,7 +21,6 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry import first_overlap_index, unwrap
-from ..systems.components import Plant
 from .model import KIND_CODE, Case, Rejection, obstruction_shapes
 
 
@@ -30,9 +29,10 @@ def _case_key(case_id: str) -> int:
     return int.from_bytes(hashlib.blake2b(str(case_id).encode("utf-8"), digest_size=8).digest(), "little")
 
 
-#: The simulation step [s] (MODEL.md section 2): the default of ``plant.dt_s``, the grid case
-#: sets are laid on unless a configuration asks for another.
-DEFAULT_DT_S: float = Plant.model_fields["dt_s"].default
+#: The simulation step [s] (MODEL.md section 2): the grid case sets are laid on unless a
+#: configuration asks for another; equal to the default of ``plant.dt_s`` (the cases layer is
+#: below the systems: tests/test_one_default.py checks that they agree).
+DEFAULT_DT_S = 0.01
 
 
 @dataclass(frozen=True)
