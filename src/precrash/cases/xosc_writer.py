@@ -19,8 +19,9 @@ trajectories:
 
 OpenSCENARIO has no per-vertex speed. Estimated from the positions when read back
 (:mod:`~precrash.cases.kinematics`), the speeds of recorded cases differ by a few cm/s and their
-accelerations by up to 1.4 m/s^2 at changes of acceleration, enough to change 7 of 600
-outcomes of a 100-case sample; so each participant also carries its speed and acceleration per
+accelerations by up to 1.4 m/s^2 at changes of acceleration, enough to move a stage's activation
+by more than one step in 42 of 600 runs of a 100-case sample (none of its avoided flags;
+``benchmarks/xosc_estimated_speeds.py``); so each participant also carries its speed and acceleration per
 vertex in the properties ``precrash.speed`` and ``precrash.acceleration`` (space separated, one
 value per vertex), which precrash reads instead of estimating. Other tools use the timed
 positions.
