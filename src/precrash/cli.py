@@ -15,7 +15,7 @@ from pathlib import Path
 
 import typer
 
-from .errors import PrecrashError
+from .errors import PrecrashError, require_extra
 from .files import check_output_file, check_output_folder
 
 # Plain click help (rich_markup_mode=None): flags are shown as flags, not as "<bool>" options;
@@ -275,13 +275,16 @@ def export_command(
     from .cases.sources import load_cases
     from .export import export_runs
 
+    formats = tuple(format_) or ("parquet", "csv", "xosc")
+    if "xosc" in formats:
+        require_extra("scenariogeneration", "precrash export's OpenSCENARIO files (leave them out with --format parquet --format csv)", "export")
     configs = [configuration(name, sensor_set, v2x_ttc, friction_known, no_tte, set_, prediction) for name in (system or ["none"])]
     cases = load_cases(source, paper_filter=paper_filter, dt=configs[0].plant.dt_s, case_ids=case or None)
     for rejection in cases.rejected:
         log.warning("rejected %s: %s", rejection.case_id, rejection.reason)
     if len(cases) == 0:
         raise PrecrashError(f"no usable case in {source}; nothing written")
-    files = export_runs(cases, None, configs, out, formats=tuple(format_) or ("parquet", "csv", "xosc"))
+    files = export_runs(cases, None, configs, out, formats=formats)
     typer.echo(f"exported {len(cases)} cases x {len(configs)} systems: {len(files['xosc'])} .xosc files, {len(files['tables'])} table files in {out}")
 # -- end of cases list and export ---------------------------------------------------------------------
 
@@ -352,10 +355,7 @@ def cases_calibrate(
     preset: list[Path] = typer.Option([], "--preset", help="study preset whose evasion.lat_accel_mps2 line gets the calibrated value (repeatable: src/precrash/study/presets/paper.toml and prediction.toml)"),
 ) -> None:
     """Calibrate the synthetic population to the paper's 18 cause shares (needs the 'calibrate' extra: scipy)."""
-    try:
-        import scipy  # noqa: F401
-    except ImportError:
-        raise PrecrashError("precrash cases calibrate needs scipy: pip install 'precrash[calibrate]'") from None
+    require_extra("scipy", "precrash cases calibrate", "calibrate")
     from .cases.synthetic.calibrate import Settings, calibrate, finish, set_preset_evade, write_record
 
     if out.suffix.lower() != ".json":

@@ -7,6 +7,8 @@ line and exits with code 2; it never shows a traceback for these.
 
 from __future__ import annotations
 
+import importlib.util
+
 
 class PrecrashError(Exception):
     """Base class of every error precrash raises on purpose."""
@@ -57,3 +59,10 @@ class InputError(PrecrashError):
 
 class ConfigurationError(PrecrashError):
     """An unknown system, sensor set or parameter, or a parameter value out of its range."""
+
+
+def require_extra(module: str, what: str, extra: str) -> None:
+    """Raise a one-line :class:`ConfigurationError` naming the ``pip install`` that brings
+    ``module`` when it is not installed (``what`` needs the optional extra ``extra``)."""
+    if importlib.util.find_spec(module) is None:
+        raise ConfigurationError(f"{what} needs the optional extra {extra!r}: pip install 'precrash[{extra}]'")

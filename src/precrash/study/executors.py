@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from ..cases.caseset import CaseSet
-from ..errors import ConfigurationError, PrecrashError
+from ..errors import ConfigurationError, PrecrashError, require_extra
 from ..parallel import die_with_parent, process_context
 from ..simulation import simulate_configurations
 from ..systems.brakes import Configuration
@@ -326,10 +326,7 @@ class DaskExecutor:
     kind = "dask"
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None, processes: bool = True):
-        try:
-            import distributed  # noqa: F401
-        except ImportError:
-            raise ConfigurationError("the Dask executor needs the optional extra: pip install 'precrash[dask]'") from None
+        require_extra("distributed", "the Dask executor", "dask")
         if workers is not None and workers < 1:
             raise ConfigurationError(f"workers must be at least 1, got {workers}")
         self.scheduler = scheduler
