@@ -149,6 +149,7 @@ def simulate(
     engine: str = ENGINE,
     why: str | None = typer.Option(None, "--why", help="print the timeline that explains the cause of one case"),
     out: Path | None = typer.Option(None, "--out", help="outcome table, .csv or .parquet"),
+    case: list[str] = typer.Option([], "--case", help="a case id to simulate (repeatable; default: every case)"),
 ) -> None:
     """Re-simulate every case of SOURCE with a braking system fitted."""
     import pandas as pd
@@ -160,7 +161,7 @@ def simulate(
         check_output_file(out, (".csv", ".parquet"))
     progress = engine_progress(engine)
     config = configuration(system, sensor_set, v2x_ttc, friction_known, no_tte, set_, prediction)
-    cases = load_cases(source, paper_filter=paper_filter, dt=config.plant.dt_s)
+    cases = load_cases(source, paper_filter=paper_filter, dt=config.plant.dt_s, case_ids=case or None)
     if len(cases) == 0:
         reasons = "; ".join(f"{r.case_id}: {r.reason}" for r in cases.rejected[:5])
         raise PrecrashError(f"no usable case in {source}" + (f" ({reasons})" if reasons else ""))
