@@ -34,7 +34,7 @@ def explain(cases: CaseSet, case_id: str, config: Configuration) -> str:
     o = story.outcome
     sig = story.signals
     t = sig["t"]
-    lines = [f"case {case_id}: {config.system}, sensor set {config.sensor_set}, V2X TTC {config.pb.ttc_threshold_s:g} s, mu {cases.mu[i]:.2f}"]
+    lines = [f"case {case_id}: {config.label()}, mu {cases.mu[i]:.2f}"]  # the label names only what applies
     lines.append(f"  recorded first contact   {_time(float(cases.t_contact[i]))}")
     if o["avoided"]:
         lines.append(f"  outcome                  avoided (ego stopped at {_time(_first(t, sig['ego_v'] <= 0.0))})")
