@@ -107,9 +107,9 @@ class Selection:
 def parse_spec(spec: str) -> Selection:
     """``"2026"``, ``"2026/CCCscp"``, ``"2026/CCCscp/StandardRange"`` (or ``/Standard``), ``"2026/ExtendedRange"``."""
     parts = [part for part in str(spec).strip().strip("/").split("/") if part]
-    where = f"ncap:{spec}"
+    where = f" (ncap:{spec})"  # a spec names a protocol and a family, not a file: named after the message
     if not parts or parts[0] not in FAMILIES:
-        raise InputError(f"unknown Euro NCAP protocol {parts[0] if parts else spec!r} (known: {', '.join(FAMILIES)})", file=where)
+        raise InputError(f"unknown Euro NCAP protocol {parts[0] if parts else spec!r} (known: {', '.join(FAMILIES)}){where}")
     protocol, rest = parts[0], parts[1:]
     known = FAMILIES[protocol]
     by_lower = {name.lower(): name for name in known}
@@ -120,13 +120,14 @@ def parse_spec(spec: str) -> Selection:
             families = (by_lower[part.lower()],)
         elif part.lower() in {r.lower() for r in RANGES} | {r.lower().removesuffix("range") for r in RANGES}:
             if protocol == "2023":
-                raise InputError(f"the {protocol} protocol has no {part}; its test points have no ranges", file=where)
+                raise InputError(f"the Euro NCAP {protocol} protocol has no {part}: its test points have no ranges{where}")
             ranges = tuple(r for r in RANGES if part.lower() in (r.lower(), r.lower().removesuffix("range")))
         else:
-            raise InputError(
-                f"unknown part {part!r} of an ncap spec: families of {protocol} are {', '.join(known)}; ranges are {', '.join(RANGES)}",
-                file=where,
-            )
+            elsewhere = [p for p, names in FAMILIES.items() if part.lower() in {n.lower() for n in names}]
+            what = (f"has no family {part} (a family of the {' and '.join(elsewhere)} protocol)" if elsewhere
+                    else f"has no family or range {part!r}")
+            ranges_known = "" if protocol == "2023" else f"; its ranges are {', '.join(RANGES)}"
+            raise InputError(f"the Euro NCAP {protocol} protocol {what}: its families are {', '.join(known)}{ranges_known}{where}")
     return Selection(protocol, families, ranges)
 
 
