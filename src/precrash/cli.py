@@ -473,9 +473,14 @@ def run_command(
     cases = results.manifest["cases"]
     runs = cases["n_cases"] * results.manifest["n_configurations"]
     if results.chunks_run and timings.get("runs_per_s"):
-        done = f"= {runs:,} runs simulated in {timings.get('simulate_s') or 0:.1f} s, {timings['runs_per_s']:,.0f} runs/s"
+        now = results.manifest["sessions"][-1].get("runs", runs) if results.manifest.get("sessions") else runs
+        done = (f"= {runs:,} runs" + (" simulated" if now == runs else f", {now:,} of them simulated now")
+                + f" in {timings.get('simulate_s') or 0:.1f} s, {timings['runs_per_s']:,.0f} runs/s")
     else:
-        done = "already simulated (every stored file verified)"
+        done = "already simulated" + ("" if results.repaired else " (every stored file verified)")
+    if results.repaired:
+        shown = ", ".join(results.repaired[:4]) + (f" and {len(results.repaired) - 4} more" if len(results.repaired) > 4 else "")
+        done += f"; repaired {shown} (every other stored file verified)"
     typer.echo(
         f"{results.study.name}: {cases['n_cases']} cases x {results.manifest['n_configurations']} configurations "
         f"{done}; {cases['n_rejected']} cases rejected"

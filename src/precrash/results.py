@@ -171,6 +171,7 @@ def run_study(
                 store.manifest.setdefault("timings", {})["wall_s"] = time.perf_counter() - wall_started
                 store.write_manifest()
             results.manifest = store.manifest
+            results.repaired = list(store.repaired)
     except OSError as error:
         if error.errno in DISK_FULL:
             raise PrecrashError(disk_full_message(error, f"study results in {out}")) from None

@@ -38,9 +38,12 @@ class StudyRun:
         manifest: provenance and timings (see :mod:`precrash.study.store`).
         directory: the results folder, or None for a run kept in memory.
         chunks_run: how many chunks this session simulated (0 for a run read from its folder).
+        repaired: the files of the folder this session found missing or damaged and made again,
+            as ``path missing`` or ``path damaged`` (:attr:`~precrash.study.store.ResultsStore.repaired`).
     """
 
     chunks_run: int
+    repaired: list[str]
 
     def __init__(self, runs: pd.DataFrame, study: Study, manifest: dict[str, Any], directory: str | Path | None = None,
                  *, configurations: pd.DataFrame | None = None):
@@ -49,6 +52,7 @@ class StudyRun:
         self.manifest = manifest
         self.directory = Path(directory) if directory is not None else None
         self.chunks_run = 0
+        self.repaired = []
         if configurations is None:
             configurations = configurations_frame(plan_configurations(study))
         self._configurations = configurations

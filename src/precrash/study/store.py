@@ -123,6 +123,9 @@ class ResultsStore:
         self.shown = str(directory)
         self.directory = Path(directory)
         self.manifest: dict[str, Any] = {}
+        #: What this session found missing or damaged and made again, as ``path missing`` or
+        #: ``path damaged`` (relative to the folder), one entry per stage or outcome part.
+        self.repaired: list[str] = []
         self._lock = FolderLock(self.directory)
 
     @property
@@ -238,16 +241,29 @@ class ResultsStore:
         record = self.recorded(stage)
         if record is None:
             return f"{stage}: not done"
+        damage = self._damage(record)
+        if damage is None:
+            return None
+        rel, what = damage
+        return f"{self.directory / rel}: " + ("missing" if what == "missing" else "damaged (its content hash differs from the one recorded)")
+
+    def _damage(self, record: dict[str, Any]) -> tuple[str, str] | None:
+        """The first recorded file of a stage that is ``missing`` or ``damaged``, as (relative path, what)."""
         for rel, expected in record.get("files", {}).items():
             path = self.directory / rel
             if not path.is_file():
-                return f"{path}: missing"
+                return rel, "missing"
             if sha256_file(path) != expected:
-                return f"{path}: damaged (its content hash differs from the one recorded)"
+                return rel, "damaged"
         return None
 
     def invalidate(self, stage: str) -> None:
-        """Remove a stage's record (written at once) before any of its files is replaced."""
+        """Remove a stage's record (written at once) before any of its files is replaced; a
+        recorded stage with a missing or damaged file is noted in :attr:`repaired`."""
+        record = self.recorded(stage)
+        damage = self._damage(record) if record is not None else None
+        if damage is not None:
+            self.repaired.append(" ".join(damage))
         if self.manifest.get("stages", {}).pop(stage, None) is not None:
             self.manifest["status"] = "running"
             self.write_manifest()
@@ -292,11 +308,14 @@ class ResultsStore:
             if rel in expected and rel in recorded and path.is_file() and sha256_file(path) == recorded[rel]:
                 done.add(expected[rel])
                 continue
+            if rel in recorded:  # an unrecorded part is one a killed run wrote and did not record: no damage
+                self.repaired.append(f"{rel} damaged")
             if path.is_dir() and not path.is_symlink():
                 shutil.rmtree(path)
             else:
                 path.unlink()
         stale = [rel for rel in recorded if rel not in expected or expected[rel] not in done]
+        self.repaired += [f"{rel} missing" for rel in stale if rel in expected and f"{rel} damaged" not in self.repaired]
         if stale or (record.get("complete") and len(done) < len(expected)):
             for rel in stale:
                 recorded.pop(rel)
