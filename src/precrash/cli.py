@@ -485,6 +485,9 @@ def run_command(
         f"{results.study.name}: {cases['n_cases']} cases x {results.manifest['n_configurations']} configurations "
         f"{done}; {cases['n_rejected']} cases rejected"
     )
+    if results.on_default_set:
+        typer.echo("cases: the synthetic default set (made up from public statistics, calibrated on the paper's "
+                   "published cause shares): not GIDAS, its numbers are not GIDAS results (docs/synthetic-cases.md)")
     typer.echo(f"report: {out / 'report.html'}")
 # -- end of precrash run -------------------------------------------------------------------------------
 
