@@ -28,10 +28,10 @@ def with_ego_column(case, column, row, value):
 
 
 BAD = {
-    "NaN in a trajectory": (lambda: with_ego_column(good("nan"), "x", 5, np.nan), ["case nan", "table ego trajectory", "column x", "row 5", "not a finite number"]),
-    "time not increasing": (lambda: with_ego_column(good("time"), "t", 7, 0.0), ["case time", "column t", "row 7", "time is not increasing"]),
+    "NaN in a trajectory": (lambda: with_ego_column(good("nan"), "x", 5, np.nan), ["case nan", "table ego trajectory", "column x", "row 6", "not a finite number"]),
+    "time not increasing": (lambda: with_ego_column(good("time"), "t", 7, 0.0), ["case time", "column t", "row 8", "time is not increasing"]),
     "zero length": (lambda: good("zero").replace(opponent=Participant("car", 0.0, 1.8, good().opponent.trajectory)), ["case zero", "table opponent", "column length_m", "positive"]),
-    "self-intersecting obstruction": (lambda: good("bowtie").replace(obstructions=(np.array([[0, 0], [4, 4], [4, 0], [0, 4]], float),)), ["case bowtie", "table obstructions", "row 0", "not a simple polygon"]),
+    "self-intersecting obstruction": (lambda: good("bowtie").replace(obstructions=(np.array([[0, 0], [4, 4], [4, 0], [0, 4]], float),)), ["case bowtie", "table obstructions", "row 1", "not a simple polygon"]),
     "obstruction with two points": (lambda: good("line").replace(obstructions=(np.array([[0, 0], [4, 4]], float),)), ["case line", "table obstructions", "2 distinct points"]),
     "unknown participant type": (lambda: good("kind").replace(opponent=Participant("tram", 20.0, 2.5, good().opponent.trajectory)), ["case kind", "table opponent", "column kind", "unknown participant kind 'tram'"]),
     "friction out of range": (lambda: good("mu").replace(mu=-0.1), ["case mu", "column mu"]),
@@ -113,7 +113,7 @@ def test_cli_exit_code_2_for_bad_names_and_files(tmp_path, capsys):
 
 
 def test_compact_store_refuses_non_finite_values(tmp_path):
-    with pytest.raises(InputError, match="case nan, column x, row 5"):
+    with pytest.raises(InputError, match="case nan, column x, row 6"):
         save_cases([BAD["NaN in a trajectory"][0]()], tmp_path / "bad.npz")
 
 

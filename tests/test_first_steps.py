@@ -77,3 +77,21 @@ def test_run_says_the_set_is_synthetic_and_what_a_rerun_repaired(tmp_path, capsy
     code, text, err = run_cli(capsys, "run", str(study), "--out", str(out), "--workers", "1")
     assert code == 0, err
     assert "already simulated (every stored file verified)" in text and "repaired" not in text
+
+
+def test_messages_show_numbers_plainly_and_name_the_row_and_its_line(tmp_path, capsys):
+    import shutil
+    from pathlib import Path
+
+    folder = tmp_path / "tables"
+    shutil.copytree(Path(__file__).parent / "data" / "trajectory-tables", folder)
+    lines = (folder / "samples.csv").read_text().splitlines()
+    assert lines[3].startswith("A1,car,0.2,")
+    lines[3] = lines[3].replace("A1,car,0.2,", "A1,car,0.05,")
+    lines.insert(1, "")  # a blank line: data row 3 is now on line 5
+    (folder / "samples.csv").write_text("\n".join(lines) + "\n")
+    code, out, err = run_cli(capsys, "cases", "list", str(folder))
+    assert code == 0, err
+    rejected = [line for line in out.splitlines() if line.startswith("A1 ")]
+    assert len(rejected) == 1 and "np." not in rejected[0], out
+    assert "column t, row 3 (line 5): time is not increasing for participant 'car': 0.05 s follows 0.1 s" in rejected[0], rejected

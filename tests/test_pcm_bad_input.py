@@ -112,7 +112,7 @@ def test_malformed_csv_row_names_the_row(tmp_path):
         handle.write("9000003,0,0\n")
     with pytest.raises(InputError) as error:
         read_pcm(folder)
-    assert str(error.value).startswith(f"file {folder / 'global_data.csv'}, table global_data, row 4: the row has 3 fields")
+    assert str(error.value).startswith(f"file {folder / 'global_data.csv'}, table global_data, row 4 (line 5): the row has 3 fields")
 
 
 # -- bad values: the case is rejected, the others load ------------------------------------------
@@ -122,7 +122,7 @@ def test_non_numeric_value_rejects_its_case_only(tmp_path):
     cases, rejected = read_pcm(folder)
     _loads_others(cases, "9000001")
     assert _rejection(rejected, "9000001") == (
-        f"file {folder / 'dynamics.csv'}, table dynamics, case 9000001, column XPOS, row {row}: '12,5' is not a finite number"
+        f"file {folder / 'dynamics.csv'}, table dynamics, case 9000001, column XPOS, row {row} (line {row + 1}): '12,5' is not a finite number"
     )
 
 
@@ -132,7 +132,7 @@ def test_empty_value_rejects_its_case(tmp_path):
     cases, rejected = read_pcm(folder)
     _loads_others(cases, "1000232")
     assert _rejection(rejected, "1000232") == (
-        f"file {folder / 'participant_data.csv'}, table participant_data, case 1000232, column LENGTH, row {row}: the value is empty"
+        f"file {folder / 'participant_data.csv'}, table participant_data, case 1000232, column LENGTH, row {row} (line {row + 1}): the value is empty"
     )
 
 
@@ -143,7 +143,7 @@ def test_case_with_one_participant_is_rejected(tmp_path):
     cases, rejected = read_pcm(folder)
     _loads_others(cases, "9000002")
     assert _rejection(rejected, "9000002") == (
-        f"file {folder / 'participant_data.csv'}, table participant_data, case 9000002, column BETNR, row 5: "
+        f"file {folder / 'participant_data.csv'}, table participant_data, case 9000002, column BETNR, row 5 (line 6): "
         "the case has one participant (1); a crash needs two"
     )
 
@@ -154,7 +154,7 @@ def test_time_not_increasing_names_the_row(tmp_path):
     cases, rejected = read_pcm(folder)
     _loads_others(cases, "1000232")
     assert _rejection(rejected, "1000232") == (
-        f"file {folder / 'dynamics.csv'}, table dynamics, case 1000232, column STEP, row {row}: "
+        f"file {folder / 'dynamics.csv'}, table dynamics, case 1000232, column STEP, row {row} (line {row + 1}): "
         "time is not increasing for participant 2: 2.48 s follows 2.49 s"
     )
 
@@ -164,7 +164,7 @@ def test_repeated_time_is_not_increasing(tmp_path):
     [row] = edit_rows(folder / "dynamics.csv", lambda r: r["CASEID"] == "9000002" and r["TIME"] == "0.01", set_value("TIME", "0"))
     _, rejected = read_pcm(folder)
     reason = _rejection(rejected, "9000002")
-    assert f"column TIME, row {row}: time is not increasing for participant 1: 0 s follows 0 s" in reason
+    assert f"column TIME, row {row} (line {row + 1}): time is not increasing for participant 1: 0 s follows 0 s" in reason
 
 
 def test_unknown_type_code_is_rejected(tmp_path):
@@ -173,7 +173,7 @@ def test_unknown_type_code_is_rejected(tmp_path):
     cases, rejected = read_pcm(folder)
     _loads_others(cases, "9000001")
     assert _rejection(rejected, "9000001") == (
-        f"file {folder / 'participant_data.csv'}, table participant_data, case 9000001, column PARTTYPE, row {row}: "
+        f"file {folder / 'participant_data.csv'}, table participant_data, case 9000001, column PARTTYPE, row {row} (line {row + 1}): "
         "unknown PCM type code 7 of participant 2 (known: 0 car, 1 pedestrian, 2 motorcycle, 3 bicycle, 4 truck)"
     )
 
@@ -185,8 +185,8 @@ def test_obstruction_with_two_points_is_rejected(tmp_path):
     cases, rejected = read_pcm(folder)
     _loads_others(cases, "9000001")
     assert _rejection(rejected, "9000001") == (
-        f"file {folder / 'view_object.csv'}, table view_object, case 9000001, column LINENO, row 6: "
-        "line 1: obstruction 0 has 2 distinct points; a polygon needs at least 3"
+        f"file {folder / 'view_object.csv'}, table view_object, case 9000001, column LINENO, row 6 (line 7): "
+        "line 1: obstruction 1 has 2 distinct points; a polygon needs at least 3"
     )
 
 
@@ -194,7 +194,7 @@ def test_friction_out_of_range_is_rejected(tmp_path):
     folder = copy_folder(LEGACY_CSV, tmp_path)
     [row] = edit_rows(folder / "participant_data.csv", lambda r: r["FALL"] == "9000001" and r["BETNR"] == "1", set_value("MUE", "0"))
     _, rejected = read_pcm(folder)
-    assert _rejection(rejected, "9000001").endswith(f"case 9000001, column MUE, row {row}: friction 0 out of (0, 2]")
+    assert _rejection(rejected, "9000001").endswith(f"case 9000001, column MUE, row {row} (line {row + 1}): friction 0 out of (0, 2]")
 
 
 def test_rows_without_a_case_id_are_listed(tmp_path):
@@ -203,7 +203,7 @@ def test_rows_without_a_case_id_are_listed(tmp_path):
     cases, rejected = read_pcm(folder)
     assert [c.case_id for c in cases] == CASE_IDS  # 9000002 still has 250 ego samples
     reasons = {r.case_id: r.reason for r in rejected}
-    assert reasons[""].startswith(f"file {folder / 'dynamics.csv'}, table dynamics, column FALL, row {row}: 1 row(s) without a usable FALL")
+    assert reasons[""].startswith(f"file {folder / 'dynamics.csv'}, table dynamics, column FALL, row {row} (line {row + 1}): 1 row(s) without a usable FALL")
 
 
 def test_every_case_bad_raises_with_the_reasons(tmp_path):
@@ -213,7 +213,7 @@ def test_every_case_bad_raises_with_the_reasons(tmp_path):
         read_pcm(folder)
     message = str(error.value)
     assert message.startswith(f"file {folder}: no case could be read (3 rejected): ")
-    assert "column TYPEPCM, row 1: 'x' is not a finite number" in message
+    assert "column TYPEPCM, row 1 (line 2): 'x' is not a finite number" in message
 
 
 def test_sqlite_with_a_text_in_a_number_column(tmp_path):

@@ -80,7 +80,7 @@ def test_a_bad_value_rejects_its_case_naming_file_table_case_column_row(folder):
     cases, rejected = read_trajectory_tables(folder)
     assert [c.case_id for c in cases] == ["B2"]
     [rejection] = rejected
-    assert rejection.reason == f"file {folder / 'samples.csv'}, table samples, case A1, column x, row 3: 'x?' is not a finite number"
+    assert rejection.reason == f"file {folder / 'samples.csv'}, table samples, case A1, column x, row 3 (line 4): 'x?' is not a finite number"
 
 
 def test_a_gap_rejects_the_case_with_its_row(folder):
@@ -118,15 +118,15 @@ def test_a_bad_table_or_mapping_is_one_error_naming_the_file(folder, table, old,
 @pytest.mark.parametrize(
     "table, old, new, message",
     [
-        ("participants.csv", "A1,bike,bicycle", "A1,bike,unicycle", "table participants, case A1, column kind, row 2: unknown kind 'unicycle'"),
-        ("cases.csv", "A1,0.8", "A1,7", "table cases, case A1, column mu, row 1: road friction 7 is out of (0, 2]"),
-        ("cases.csv", "car,bike,crossing\n", "car,tram,crossing\n", "column opponent, row 1: opponent 'tram' is not a participant"),
-        ("samples.csv", "A1,car,0.1,-29.9000", "A1,car,0.0,-29.9000", "column t, row 2: time is not increasing"),
-        ("samples.csv", "A1,car,0.1,-29.9000", "A1,car,1e-12,-29.9000", "column t, row 2: time steps by less than 1e-06 s"),
-        ("samples.csv", "A1,car,0.1,-29.9000,0.0000,0,36", "A1,car,0.1,-29.9000,0.0000,0,1e9", "column speed, row 2: speed 2.77778e+08 m/s is beyond 1000 m/s"),
+        ("participants.csv", "A1,bike,bicycle", "A1,bike,unicycle", "table participants, case A1, column kind, row 2 (line 3): unknown kind 'unicycle'"),
+        ("cases.csv", "A1,0.8", "A1,7", "table cases, case A1, column mu, row 1 (line 2): road friction 7 is out of (0, 2]"),
+        ("cases.csv", "car,bike,crossing\n", "car,tram,crossing\n", "column opponent, row 1 (line 2): opponent 'tram' is not a participant"),
+        ("samples.csv", "A1,car,0.1,-29.9000", "A1,car,0.0,-29.9000", "column t, row 2 (line 3): time is not increasing"),
+        ("samples.csv", "A1,car,0.1,-29.9000", "A1,car,1e-12,-29.9000", "column t, row 2 (line 3): time steps by less than 1e-06 s"),
+        ("samples.csv", "A1,car,0.1,-29.9000,0.0000,0,36", "A1,car,0.1,-29.9000,0.0000,0,1e9", "column speed, row 2 (line 3): speed 2.77778e+08 m/s is beyond 1000 m/s"),
         ("obstructions.csv", "A1,parked van,-1.5,-4\nA1,parked van,-1.5,-2.2", "A1,parked van,-1.5,-2.2\nA1,parked van,-1.5,-4",
-         "column x, row 1: obstruction 'parked van': obstruction 0 is not a simple polygon"),
-        ("obstructions.csv", "A1,parked van,-1.5,-4", "A1,parked van,-1.5,inf", "column y, row 2: 'inf' is not a finite number"),
+         "column x, row 1 (line 2): obstruction 'parked van': obstruction 1 is not a simple polygon"),
+        ("obstructions.csv", "A1,parked van,-1.5,-4", "A1,parked van,-1.5,inf", "column y, row 2 (line 3): 'inf' is not a finite number"),
     ],
 )
 def test_bad_values_reject_only_their_case(folder, table, old, new, message):

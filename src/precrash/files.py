@@ -131,3 +131,28 @@ def check_output_folder(path: str | Path) -> Path:
         raise PrecrashError(f"{shown}: is a file, not a folder; choose another --out")
     _writable_folder(path, shown)
     return path
+
+
+def csv_line(path: str | Path | None, row: int) -> int | None:
+    """The line of the CSV file ``path`` on which its data row ``row`` starts (rows count from 1
+    after the header line; blank lines are skipped, as the readers skip them; a quoted field may
+    span lines). None where ``path`` is not a readable ``.csv`` file or has fewer rows. For
+    messages only: it reads the file again."""
+    import csv
+
+    if path is None or not str(path).lower().endswith(".csv"):
+        return None
+    try:
+        with open(path, encoding="utf-8-sig", errors="replace", newline="") as handle:
+            reader = csv.reader(handle)
+            previous, seen = 0, -1  # the header is row 0
+            for record in reader:
+                start, previous = previous + 1, reader.line_num
+                if not record:
+                    continue
+                seen += 1
+                if seen == row:
+                    return start
+    except (OSError, csv.Error):
+        return None
+    return None

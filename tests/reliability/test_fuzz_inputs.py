@@ -107,7 +107,7 @@ def test_an_obstruction_vertex_beyond_the_coordinate_bound_is_rejected(recwarn):
     from precrash.cases.model import validate_polygon
     from precrash.errors import InputError
 
-    with pytest.raises(InputError, match=r"obstruction 0 has vertex 1 beyond 1e\+07 m"):
+    with pytest.raises(InputError, match=r"obstruction 1 has vertex 2 beyond 1e\+07 m"):
         validate_polygon(np.array([[0.0, 0.0], [1e308, 0.0], [1.0, 1.0]]), 0)
     assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
 

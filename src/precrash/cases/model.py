@@ -20,7 +20,7 @@ from typing import Any
 import numba as nb
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, shown
 from ..geometry import first_overlap_index
 
 #: Participant kinds precrash knows. The engine simulates any of them as a rectangle; the
@@ -177,9 +177,9 @@ class Case:
         if self.ego.kind != "car":
             raise InputError(f"the ego must be a passenger car ('car'), not {self.ego.kind!r}", table="ego")
         if not (math.isfinite(self.mu) and 0.0 < self.mu <= MU_MAX):
-            raise InputError(f"road friction mu must be in (0, {MU_MAX}], got {self.mu!r}", column="mu")
+            raise InputError(f"road friction mu must be in (0, {MU_MAX}], got {shown(self.mu)}", column="mu")
         if not (math.isfinite(self.weight) and self.weight > 0.0):
-            raise InputError(f"expansion weight must be a positive number, got {self.weight!r}", column="weight")
+            raise InputError(f"expansion weight must be a positive number, got {shown(self.weight)}", column="weight")
         ego_t, opp_t = self.ego.trajectory.t, self.opponent.trajectory.t
         start, end = max(ego_t[0], opp_t[0]), min(ego_t[-1], opp_t[-1])
         if end <= start:
@@ -198,7 +198,7 @@ class Case:
                 )
             bad = np.flatnonzero(~(np.isfinite(series) & (series > 0.0) & (series <= MU_MAX)))
             if bad.size:
-                raise InputError(f"friction {series[bad[0]]!r} out of (0, {MU_MAX}]", column="mu_series", row=int(bad[0]))
+                raise InputError(f"friction {shown(series[bad[0]])} out of (0, {MU_MAX}]", column="mu_series", row=int(bad[0]) + 1)
         for index, polygon in enumerate(self.obstructions):
             validate_polygon(polygon, index, None if shapes is None else shapes[index])
 
@@ -237,7 +237,7 @@ def _validate_participant(participant: Participant, role: str) -> None:
     for name in ("length_m", "width_m"):
         value = getattr(participant, name)
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-            raise InputError(f"{name} must be a positive length, got {value!r}", table=role, column=name)
+            raise InputError(f"{name} must be a positive length, got {shown(value)}", table=role, column=name)
         if value > MAX_SIZE_M:
             raise InputError(f"{name} {value:g} m is more than {MAX_SIZE_M:g} m", table=role, column=name)
     trajectory = t = participant.trajectory
@@ -251,9 +251,9 @@ def _validate_participant(participant: Participant, role: str) -> None:
             raise InputError(f"column has {column.shape[0]} values, column t has {n}", table=table, column=name)
         if not np.isfinite(column).all():
             row = int(np.flatnonzero(~np.isfinite(column))[0])
-            raise InputError(f"value {column[row]!r} is not a finite number", table=table, column=name, row=row)
+            raise InputError(f"value {shown(column[row])} is not a finite number", table=table, column=name, row=row + 1)
         if name in ("x", "y") and (far := np.flatnonzero(np.abs(column) > MAX_COORDINATE_M)).size:
-            raise InputError(f"position {column[far[0]]:g} m is beyond {MAX_COORDINATE_M:g} m", table=table, column=name, row=int(far[0]))
+            raise InputError(f"position {column[far[0]]:g} m is beyond {MAX_COORDINATE_M:g} m", table=table, column=name, row=int(far[0]) + 1)
     if n < 2:
         raise InputError(f"a trajectory needs at least 2 samples, got {n}", table=table)
     steps = np.diff(trajectory.t)
@@ -263,7 +263,7 @@ def _validate_participant(participant: Participant, role: str) -> None:
             f"time is not increasing: {trajectory.t[row]:g} s follows {trajectory.t[row - 1]:g} s",
             table=table,
             column="t",
-            row=row,
+            row=row + 1,
         )
     if trajectory.v.min() < -SPEED_NOISE_MPS:
         row = int(np.flatnonzero(trajectory.v < -SPEED_NOISE_MPS)[0])
@@ -271,7 +271,7 @@ def _validate_participant(participant: Participant, role: str) -> None:
             f"speed {trajectory.v[row]:g} m/s is negative (reversing is not modelled)",
             table=table,
             column="v",
-            row=row,
+            row=row + 1,
         )
 
 
@@ -334,32 +334,33 @@ def validate_polygon(polygon: np.ndarray, index: int, shape: ShapeChecks | None 
     from shapely.validation import explain_validity
 
     table = "obstructions"
+    number = index + 1  # messages count rows (and obstructions) from 1
     if polygon.ndim != 2 or polygon.shape[1] != 2:
-        raise InputError(f"obstruction {index} must be an array of (x, y) vertices", table=table, row=index)
+        raise InputError(f"obstruction {number} must be an array of (x, y) vertices", table=table, row=number)
     plain = polygon.dtype == np.float64  # the usual: one test, and the points as Python floats at once
     if not (plain and (np.abs(polygon) <= MAX_COORDINATE_M).all()):  # NaN fails too
         bad = np.flatnonzero(~np.isfinite(polygon).all(axis=1))
         if bad.size:
-            raise InputError(f"obstruction {index} has a non-finite vertex {bad[0]}", table=table, row=index)
+            raise InputError(f"obstruction {number} has a non-finite vertex {int(bad[0]) + 1}", table=table, row=number)
         far = np.flatnonzero((np.abs(polygon) > MAX_COORDINATE_M).any(axis=1))
         if far.size:
-            raise InputError(f"obstruction {index} has vertex {far[0]} beyond {MAX_COORDINATE_M:g} m", table=table, row=index)
+            raise InputError(f"obstruction {number} has vertex {int(far[0]) + 1} beyond {MAX_COORDINATE_M:g} m", table=table, row=number)
     points = polygon.tolist() if plain else [(float(x), float(y)) for x, y in polygon]
     distinct = len(set(map(tuple, points)))
     if distinct < 3:
         raise InputError(
-            f"obstruction {index} has {distinct} distinct points; a polygon needs at least 3",
+            f"obstruction {number} has {distinct} distinct points; a polygon needs at least 3",
             table=table,
-            row=index,
+            row=number,
         )
     if shape is None:
         geometry = Polygon(polygon)
         shape = (geometry.convex_hull.area, geometry.is_valid)
     if shape[0] <= 1e-9:
-        raise InputError(f"obstruction {index} has zero area (its points are collinear)", table=table, row=index)
+        raise InputError(f"obstruction {number} has zero area (its points are collinear)", table=table, row=number)
     if not shape[1]:
         reason = explain_validity(Polygon(polygon))
-        raise InputError(f"obstruction {index} is not a simple polygon: {reason}", table=table, row=index)
+        raise InputError(f"obstruction {number} is not a simple polygon: {reason}", table=table, row=number)
 
 
 @dataclass(frozen=True)

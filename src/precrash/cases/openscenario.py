@@ -54,7 +54,7 @@ from xml.etree.ElementTree import Element
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, shown
 from ..geometry import body_to_world, rectangle_corners
 from .kinematics import DEFAULT_WINDOW_S, speed_and_acceleration
 from .model import Case, Participant, Rejection, Trajectory, given_mass
@@ -512,7 +512,7 @@ def _polyline(name: str, follow: Element, start: float | None, params: Parameter
     if (bad := np.flatnonzero(steps < MIN_STEP_S)).size:
         row = int(bad[0]) + 2
         what = "is not increasing" if steps[bad[0]] <= 0.0 else f"steps by less than {MIN_STEP_S:g} s"
-        raise InputError(f"time {what}: {t[row - 1]!r} s follows {t[row - 2]!r} s", file=params.file, table=table, column="time", row=row)
+        raise InputError(f"time {what}: {shown(t[row - 1])} s follows {shown(t[row - 2])} s", file=params.file, table=table, column="time", row=row)
     if t[-1] - t[0] > MAX_RECORDING_S:
         raise InputError(f"the trajectory lasts {t[-1] - t[0]:g} s (more than {MAX_RECORDING_S:g} s)", file=params.file, table=table, column="time")
     pose = np.array(poses, dtype=np.float64)

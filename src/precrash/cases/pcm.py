@@ -42,7 +42,7 @@ Bad input: a missing table or required column, or a damaged container, is an
 not finite, an unknown type code, time not increasing, a case with one participant, an
 obstruction with fewer than three distinct points) rejects its case only: the
 :class:`Rejection` names file, table, case, column and row (rows count from 1 in stored
-order; in a CSV file row n is line n + 1). When no case at all can be read, the reader raises.
+order; for a CSV table also the line the row starts on). When no case at all can be read, the reader raises.
 """
 
 from __future__ import annotations
@@ -54,7 +54,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, shown
+from ..files import csv_line
 from .model import MAX_COORDINATE_M, MU_MAX, Case, Participant, Rejection, Trajectory, given_mass, validate_polygon
 from .pcm_tables import RawTable, Tables, container_kind, read_tables
 from .selection import opponent_index
@@ -206,7 +207,7 @@ def _describe(value: Any) -> str:
     """How a bad raw value is named in a message."""
     if value is None or (isinstance(value, str) and not value.strip()):
         return "the value is empty"
-    return f"{value!r} is not a finite number"
+    return f"{shown(value)} is not a finite number"
 
 
 def _key(value: Any, numeric: bool) -> str | None:
@@ -279,8 +280,10 @@ class _Table:
         return self._numbers[column]
 
     def error(self, message: str, case: str | None, column: str | None, index: int | None) -> InputError:
-        row = RawTable.row_number(index) if index is not None else None
-        return InputError(message, file=self.file, table=self.name, case=case, column=column, row=row)
+        if index is None:
+            return InputError(message, file=self.file, table=self.name, case=case, column=column)
+        row = RawTable.row_number(index)
+        return InputError(message, file=self.file, table=self.name, case=case, column=column, row=row, line=csv_line(self.file, row))
 
     def finite(self, column: str, rows: np.ndarray, case: str) -> np.ndarray:
         """Values of ``column`` at ``rows``; a non-finite one raises naming its row."""
@@ -296,7 +299,7 @@ class _Table:
         bad = np.flatnonzero((values != np.round(values)) | (np.abs(values) > _LARGEST_ID))
         if bad.size:
             index = int(rows[bad[0]])
-            raise self.error(f"{self.raw.values[column][index]!r} is not a whole number below 2^53", case, column, index)
+            raise self.error(f"{shown(self.raw.values[column][index])} is not a whole number below 2^53", case, column, index)
         return values.astype(np.int64)
 
 

@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..files import csv_line
 
 #: Access back ends: ``auto`` (mdbtools when installed, else access-parser), or one of them.
 ACCESS_BACKENDS = ("auto", "mdbtools", "access-parser")
@@ -304,6 +305,7 @@ def _parse_csv_text(text: str, name: str, file: str) -> RawTable:
     for index, row in enumerate(body):
         if len(row) != len(header):
             raise InputError(
-                f"the row has {len(row)} fields, the header {len(header)}", file=file, table=name, row=RawTable.row_number(index)
+                f"the row has {len(row)} fields, the header {len(header)}", file=file, table=name, row=RawTable.row_number(index),
+                line=csv_line(file, RawTable.row_number(index)),
             )
     return RawTable.from_rows(name, header, ([cell if cell != "" else None for cell in row] for row in body), file=file)

@@ -110,7 +110,7 @@ def save_cases(cases: Iterable[Case], path: str | Path, *, compact: bool = True)
                 row, column = np.argwhere(~np.isfinite(block))[0]
                 raise InputError(
                     "the compact encoding holds finite numbers only (store it with compact=False)",
-                    case=case.case_id, table=f"{part} trajectory", column=TRAJECTORY_COLUMNS[column], row=int(row),
+                    case=case.case_id, table=f"{part} trajectory", column=TRAJECTORY_COLUMNS[column], row=int(row) + 1,
                 )
             blocks[part].append(block)
         if case.mu_series is not None:

@@ -47,7 +47,7 @@ than 600 s or a coordinate beyond 1e7 m rejects the case.
 Bad input: a missing table or column, a duplicated column name, an unreadable file raise
 :class:`~precrash.errors.InputError` naming the file; a bad value rejects its case only, with a
 :class:`Rejection` that names file, table, case, column and row (row n is the n-th data row,
-line n + 1 of a CSV file).
+counting from 1, with the line of a CSV file it starts on).
 """
 
 from __future__ import annotations
@@ -62,7 +62,8 @@ from typing import Any, Literal, overload
 import numpy as np
 import pandas as pd
 
-from ..errors import InputError
+from ..errors import InputError, shown
+from ..files import csv_line
 from .kinematics import speed_and_acceleration
 from .model import MU_MAX, PARTICIPANT_KINDS, Case, Participant, Rejection, Trajectory
 from .pcm import MAX_COORDINATE_M, MAX_RECORDING_S
@@ -151,7 +152,7 @@ def read_mapping(file: Path) -> Mapping:
         raise InputError(f"[reference] point = {point!r} is not one of {', '.join(REFERENCE_POINTS)}", file=where)
     gap = section("sampling").get("max_gap_s", DEFAULT_MAX_GAP_S)
     if not isinstance(gap, (int, float)) or isinstance(gap, bool) or not 0.0 < gap <= MAX_RECORDING_S:
-        raise InputError(f"[sampling] max_gap_s must be a number of seconds in (0, {MAX_RECORDING_S:g}], got {gap!r}", file=where)
+        raise InputError(f"[sampling] max_gap_s must be a number of seconds in (0, {MAX_RECORDING_S:g}], got {shown(gap)}", file=where)
     files = section("tables")
     for table, name in files.items():
         if table not in TABLES or not isinstance(name, str):
@@ -271,7 +272,9 @@ class _Table:
         return self._numbers[column]
 
     def error(self, message: str, case: str | None = None, column: str | None = None, row: int | None = None) -> InputError:
-        return InputError(message, file=self.file, table=self.name, case=case, column=column, row=None if row is None else row + 1)
+        if row is None:
+            return InputError(message, file=self.file, table=self.name, case=case, column=column)
+        return InputError(message, file=self.file, table=self.name, case=case, column=column, row=row + 1, line=csv_line(self.file, row + 1))
 
 
 def _load_table(folder: Path, table: str, mapping: Mapping, required: bool) -> _Table | None:
@@ -463,7 +466,7 @@ def _trajectory(samples: _Table, rows: np.ndarray, case_id: str, name: str, shif
     if (bad := np.flatnonzero(steps < MIN_STEP_S)).size:
         k = int(bad[0]) + 1
         what = "is not increasing" if steps[k - 1] <= 0.0 else f"steps by less than {MIN_STEP_S:g} s"
-        raise samples.error(f"time {what} for participant {name!r}: {t[k]!r} s follows {t[k - 1]!r} s", case_id, "t", int(rows[k]))
+        raise samples.error(f"time {what} for participant {name!r}: {shown(t[k])} s follows {shown(t[k - 1])} s", case_id, "t", int(rows[k]))
     if (gap := np.flatnonzero(steps > mapping.max_gap_s)).size:
         k = int(gap[0]) + 1
         raise samples.error(

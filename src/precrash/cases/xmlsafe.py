@@ -47,7 +47,7 @@ def parse_xml(path: str | Path) -> Element:
         raise InputError(f"the XML file is too large or too deeply nested to read ({type(error).__name__})", file=str(path)) from None
     except ParseError as error:
         line = error.position[0] if getattr(error, "position", None) else None
-        raise InputError(f"not well-formed XML: {error}", file=str(path), row=line) from None
+        raise InputError(f"not well-formed XML: {error}", file=str(path), line=line) from None
     except defusedxml.DefusedXmlException as error:
         raise InputError(f"unsafe XML refused (DTDs, entities and external references are not read): {error}", file=str(path)) from None
     except (OSError, UnicodeDecodeError, ValueError) as error:

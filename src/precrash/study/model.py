@@ -44,7 +44,7 @@ from typing import Any, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from ..errors import ConfigurationError, InputError
+from ..errors import ConfigurationError, InputError, shown
 from ..systems import parameters as settings
 from ..systems.brakes import system_name
 from ..systems.sensors import sensor_set_name
@@ -129,9 +129,9 @@ def _range_values(key: str, raw: dict) -> list[float]:
 
 def _number(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} expects numbers, got {value!r}")
+        raise ValueError(f"{name} expects numbers, got {shown(value)}")
     if not math.isfinite(value):
-        raise ValueError(f"{name} expects finite numbers, got {value!r}")
+        raise ValueError(f"{name} expects finite numbers, got {shown(value)}")
     return float(value)
 
 
@@ -224,9 +224,9 @@ def _parameter_axis(name: str, raw: Any) -> Any:
     checked = []
     for v in values:
         if spec.kind is bool and not isinstance(v, bool):
-            raise ValueError(f"{name} expects true or false, got {v!r}")
+            raise ValueError(f"{name} expects true or false, got {shown(v)}")
         if spec.kind in (float, int) and (isinstance(v, bool) or not isinstance(v, (int, float))):
-            raise ValueError(f"{name} expects numbers, got {v!r}")
+            raise ValueError(f"{name} expects numbers, got {shown(v)}")
         try:
             checked.append(settings.validated(name, v))
         except ConfigurationError as error:

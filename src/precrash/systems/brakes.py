@@ -17,7 +17,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, shown
 from ..vocabulary import SENSOR_SET_LABELS, SETTING_WORDS, SYSTEM_LABELS, format_value, setting_label
 from . import parameters as P
 from .components import (
@@ -182,7 +182,7 @@ def configure(
 
     def give(name: str, source: str, value: Any) -> None:
         if name in given and given[name][1] != value:
-            raise ConfigurationError(f"{given[name][0]} and {source} both set {name} ({given[name][1]!r} and {value!r}); give one")
+            raise ConfigurationError(f"{given[name][0]} and {source} both set {name} ({shown(given[name][1])} and {shown(value)}); give one")
         given[name] = (source, value)
 
     for keyword, value in (("v2x_ttc_s", v2x_ttc_s), ("friction_known", friction_known), ("tte", tte)):

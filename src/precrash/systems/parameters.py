@@ -25,7 +25,7 @@ from typing import Any, Literal
 
 from pydantic import ValidationError
 
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, shown
 from .components import GROUPS, Component
 
 
@@ -152,15 +152,15 @@ def _message(name: str, error: ValidationError) -> str:
     problem = error.errors()[0]
     value, context = problem.get("input"), problem.get("ctx") or {}
     if problem["type"] in ("greater_than_equal", "greater_than"):
-        return f"{name} = {value!r} is below its minimum {context.get('ge', context.get('gt'))}"
+        return f"{name} = {shown(value)} is below its minimum {context.get('ge', context.get('gt'))}"
     if problem["type"] in ("less_than_equal", "less_than"):
-        return f"{name} = {value!r} is above its maximum {context.get('le', context.get('lt'))}"
+        return f"{name} = {shown(value)} is above its maximum {context.get('le', context.get('lt'))}"
     if problem["type"].startswith("bool"):
-        return f"{name} expects true or false, got {value!r}"
+        return f"{name} expects true or false, got {shown(value)}"
     if problem["type"] == "literal_error":
-        return f"{name} expects one of {context.get('expected')}, got {value!r}"
+        return f"{name} expects one of {context.get('expected')}, got {shown(value)}"
     message = problem["msg"].removeprefix("Value error, ")
-    return f"{name}: {message}" if "got" in message else f"{name}: {message}, got {value!r}"
+    return f"{name}: {message}" if "got" in message else f"{name}: {message}, got {shown(value)}"
 
 
 def build(group: str, values: Mapping[str, Any], base: Component | None = None) -> Component:
