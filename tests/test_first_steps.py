@@ -67,6 +67,14 @@ def test_run_says_the_set_is_synthetic_and_what_a_rerun_repaired(tmp_path, capsy
     code, text, err = run_cli(capsys, "run", str(study), "--out", str(out), "--workers", "1")
     assert code == 0, err
     assert "the synthetic default set" in text and "not GIDAS" in text
+    # Shares to what they mean: 3 cases, one decimal of percent; no float noise in any table.
+    summary = (out / "summary.csv").read_text()
+    assert "33.3," in summary or "66.7," in summary or ",0.0," in summary, summary
+    for csv in [out / "summary.csv", *sorted((out / "tables").rglob("*.csv"))]:
+        frame = pd.read_csv(csv)
+        for column in [c for c in frame.columns if c.endswith("pct")]:
+            values = frame[column].dropna()
+            assert (values == values.round(1)).all(), (csv.name, column, values.tolist())
     (out / "outcomes" / "part-00000.parquet").write_bytes(b"damaged")
     (out / "summary.csv").unlink()
     code, text, err = run_cli(capsys, "run", str(study), "--out", str(out), "--workers", "1")

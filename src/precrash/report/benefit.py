@@ -36,6 +36,7 @@ from ..injury.risk import SEVERITIES, default_registry
 from ..schema import INJURY_COLUMNS
 from ..study.casespec import study_cases
 from .figures import save_figures
+from .tables import rounded
 
 if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn (figure_files.new_figure)
     from matplotlib.artist import Artist
@@ -287,7 +288,7 @@ def finish_benefit(pending: PendingBenefit, folder: str | Path) -> Path:
     runs, baseline, how, table = pending.runs, pending.baseline, pending.how, pending.table
     n_boot, seed = pending.n_boot, pending.seed
     shown = display_table(table, baseline)
-    write_atomic(folder / "benefit.csv", table.to_csv(index=False).encode("utf-8"))
+    write_atomic(folder / "benefit.csv", rounded(table).to_csv(index=False).encode("utf-8"))
     write_atomic(folder / "benefit.md", _markdown(shown).encode("utf-8"))
     from .html import figure_html, frame_html
 

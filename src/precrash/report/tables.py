@@ -130,13 +130,49 @@ class Table:
         return write_markdown_and_csv(directory, self.name, self.to_markdown(), self.frame)
 
 
+def pct_decimals(n_cases: float) -> int:
+    """Decimals of a percentage of ``n_cases`` cases: enough to tell one case more (100/n %), at
+    least one (1000 cases: 1, 10,000: 2)."""
+    if not n_cases or not math.isfinite(n_cases) or n_cases <= 100:
+        return 1
+    return max(1, math.ceil(math.log10(n_cases / 100.0) - 1e-12))
+
+
+def rounded(frame: pd.DataFrame) -> pd.DataFrame:
+    """A table as its CSV file holds it: each number to what it means, not float noise
+    (``81.1``, not ``81.10000000000001``). Percentages (``*pct``, ``diff_pts``) to
+    :func:`pct_decimals` of the row's ``n`` or ``n_cases`` (one decimal without one), shares of
+    1 (``*_share*``) two decimals more, ``n_eff`` and persons or crashes a year to one decimal,
+    speeds (``*_mps``) to 1 mm/s."""
+    out = frame.copy()
+    counts = next((out[c] for c in ("n", "n_cases") if c in out.columns), None)
+    decimals = [pct_decimals(float(v)) for v in counts] if counts is not None else [1] * len(out)
+
+    def by_row(column: str, extra: int) -> None:
+        values = pd.to_numeric(out[column], errors="coerce")
+        out[column] = [v if not math.isfinite(v) else round(float(v), d + extra) for v, d in zip(values, decimals)]
+
+    for column in out.columns:
+        if not pd.api.types.is_float_dtype(out[column]):
+            continue
+        if column.endswith("pct") or column == "diff_pts":
+            by_row(column, 0)
+        elif "_share" in column:
+            by_row(column, 2)
+        elif column == "n_eff" or "per_year" in column or column.startswith(("persons_", "spared")):
+            out[column] = out[column].round(1)
+        elif column.endswith("_mps"):
+            out[column] = out[column].round(3)
+    return out
+
+
 def write_markdown_and_csv(directory: str | Path, name: str, markdown: str, frame: pd.DataFrame) -> list[Path]:
-    """A table as ``NAME.md`` (for reading) and ``NAME.csv`` (its long form) in ``directory``."""
+    """A table as ``NAME.md`` (for reading) and ``NAME.csv`` (its long form, :func:`rounded`) in ``directory``."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     md, csv = directory / f"{name}.md", directory / f"{name}.csv"
     md.write_text(markdown + "\n", encoding="utf-8")
-    frame.to_csv(csv, index=False)
+    rounded(frame).to_csv(csv, index=False)
     return [md, csv]
 
 

@@ -34,6 +34,7 @@ from ..files import fsync_path, sha256_file, write_atomic
 from ..study.casespec import study_cases
 from .benefit import benefit_section, finish_benefit, submit_benefit, write_benefit
 from .html import Section, render_report, study_sections
+from .tables import rounded
 
 #: Crash causes per configuration that the report's gallery shows (the most frequent).
 GALLERY_CAUSES = 6
@@ -98,7 +99,7 @@ class _TablesOnce:
 # -- the pieces ----------------------------------------------------------------------------------
 def write_summary(results, directory: Path) -> list[Path]:
     path = Path(directory) / "summary.csv"
-    write_atomic(path, results.summary().to_csv(index=False).encode("utf-8"))
+    write_atomic(path, rounded(results.summary()).to_csv(index=False).encode("utf-8"))
     return [path]
 
 
