@@ -103,3 +103,31 @@ def test_messages_show_numbers_plainly_and_name_the_row_and_its_line(tmp_path, c
     rejected = [line for line in out.splitlines() if line.startswith("A1 ")]
     assert len(rejected) == 1 and "np." not in rejected[0], out
     assert "column t, row 3 (line 5): time is not increasing for participant 'car': 0.05 s follows 0.1 s" in rejected[0], rejected
+
+
+@pytest.mark.xdist_group("study-cli")
+def test_ctrl_c_early_in_a_run_is_the_clean_message_alone(tmp_path):
+    """SIGINT to the whole process group (as a terminal's Ctrl-C) while the cases load and the
+    drawing pool's forkserver imports matplotlib: no child prints a KeyboardInterrupt of its own."""
+    import os
+    import signal
+    import subprocess
+
+    study = tmp_path / "two.toml"
+    study.write_text(tomli_w.dumps({"name": "two", "cases": {"source": "default"},
+                                    "sweep": [{"label": "a", "systems": ["aeb", "two-stage"], "sensor_sets": ["1R1V"]}]}))
+    env = dict(os.environ, PRECRASH_DRAWING_CACHE="off")
+    run = subprocess.Popen([sys.executable, "-m", "precrash", "-v", "run", str(study), "--out", str(tmp_path / "out"), "--workers", "2"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, env=env)
+    assert run.stderr is not None
+    seen = []
+    for line in run.stderr:  # the drawing pool's server is started before the cases are read
+        seen.append(line)
+        if line.startswith("INFO: read "):
+            break
+    os.killpg(run.pid, signal.SIGINT)
+    out, rest = run.communicate(timeout=300)
+    err = "".join(seen) + rest
+    assert run.returncode == 130, (run.returncode, out, err)
+    assert "interrupted; the finished chunks are kept in" in err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err

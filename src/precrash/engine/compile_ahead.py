@@ -93,11 +93,14 @@ def start(models: Iterable[str], recording: bool) -> Compilation | None:
         return None
     elsewhere = [name for name in missing if name.startswith("batch:")] or missing
     here = [name for name in missing if name not in elsewhere]
+    from ..parallel import sigint_blocked
+
     try:
-        process = subprocess.Popen(
-            [sys.executable, "-m", __name__, str(os.getpid()), *elsewhere],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )
+        with sigint_blocked():  # Ctrl-C is this process's: the compiling one ends with it
+            process = subprocess.Popen(
+                [sys.executable, "-m", __name__, str(os.getpid()), *elsewhere],
+                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            )
     except OSError:  # no interpreter to start (an embedded Python): every kernel compiles where it is first called
         return None
     return Compilation(process, elsewhere, here)

@@ -23,7 +23,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from ..errors import PrecrashError
-from ..parallel import die_with_parent, process_context
+from ..parallel import children_quiet, die_with_parent, process_context
 
 #: Modules the forkserver imports before it forks the first worker: matplotlib and the drawing
 #: modules, and the study's executors (the same forkserver serves the study's process pool). This
@@ -39,7 +39,8 @@ def start_server() -> None:
         return
     from multiprocessing import forkserver
 
-    forkserver.ensure_running()  # returns at once: the server imports PRELOAD on its own
+    with children_quiet():  # the server, and every worker it forks, leave Ctrl-C to this process
+        forkserver.ensure_running()  # returns at once: the server imports PRELOAD on its own
 
 
 def _init_worker() -> None:
