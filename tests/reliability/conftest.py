@@ -50,7 +50,7 @@ def folder_digest(folder: Path) -> dict[str, str]:
     return {
         p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
         for p in sorted(folder.rglob("*"))
-        if p.is_file() and p.name not in ("manifest.json", ".lock")
+        if p.is_file() and p.name not in ("manifest.json", ".lock", ".lock-holder")
     }
 
 

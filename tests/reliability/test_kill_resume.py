@@ -69,10 +69,10 @@ def test_a_chain_of_kills_at_every_stage_resumes_to_the_clean_run(tmp_path, stud
 
 def test_a_finished_study_run_again_changes_nothing(tmp_path, clean_run, study_file):
     folder = clean_run[0]
-    before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in folder.rglob("*") if p.is_file() and p.name != ".lock"}
+    before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in folder.rglob("*") if p.is_file() and p.name not in (".lock", ".lock-holder")}
     again = run_study(study_file, out=folder, workers=1, progress=False)
     assert again.chunks_run == 0
-    assert {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in folder.rglob("*") if p.is_file() and p.name != ".lock"} == before
+    assert {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in folder.rglob("*") if p.is_file() and p.name not in (".lock", ".lock-holder")} == before
 
 
 def test_the_cli_on_a_finished_study_exits_0_and_changes_nothing(tmp_path, study_file, clean_run, capsys):
@@ -82,12 +82,12 @@ def test_the_cli_on_a_finished_study_exits_0_and_changes_nothing(tmp_path, study
 
     out = tmp_path / "cli"
     shutil.copytree(clean_run[0], out)
-    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file() and p.name != ".lock"}
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file() and p.name not in (".lock", ".lock-holder")}
     with pytest.raises(SystemExit) as exit_:
         main(["run", str(study_file), "--out", str(out), "--workers", "2"])
     assert exit_.value.code in (0, None)
     assert "already simulated" in capsys.readouterr().out
-    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file() and p.name != ".lock"} == before
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file() and p.name not in (".lock", ".lock-holder")} == before
 
 
 @pytest.mark.slow

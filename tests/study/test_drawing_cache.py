@@ -24,7 +24,7 @@ from .conftest import CASE_IDS, small_study
 def _files(folder: Path) -> dict[str, str]:
     """SHA-256 of every file of a results folder but the manifest (timings) and the lock."""
     return {p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file() and p.name not in ("manifest.json", ".lock")}
+            for p in sorted(folder.rglob("*")) if p.is_file() and p.name not in ("manifest.json", ".lock", ".lock-holder")}
 
 
 def _entries(cache: Path) -> dict[str, bytes]:

@@ -78,11 +78,11 @@ def test_a_killed_run_resumes_to_the_results_of_a_clean_run(tmp_path, study_file
 
 def test_a_finished_run_started_again_simulates_nothing_and_writes_nothing(tmp_path, study_file):
     first = run_study(study_file, out=tmp_path / "run", workers=1, progress=False, report=False)
-    before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in (tmp_path / "run").rglob("*") if p.is_file() and p.name != ".lock"}
+    before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in (tmp_path / "run").rglob("*") if p.is_file() and p.name not in (".lock", ".lock-holder")}
     again = run_study(study_file, out=tmp_path / "run", workers=1, progress=False, report=False)
     assert again.chunks_run == 0
     assert len(again.manifest["sessions"]) == 1
-    assert {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in (tmp_path / "run").rglob("*") if p.is_file() and p.name != ".lock"} == before
+    assert {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in (tmp_path / "run").rglob("*") if p.is_file() and p.name not in (".lock", ".lock-holder")} == before
     pd.testing.assert_frame_equal(again.outcomes, first.outcomes, check_exact=True)
 
 

@@ -2,7 +2,9 @@
 
 Layout of ``DIR``::
 
-    .lock                 held (flock) by the one run that writes the folder; never deleted
+    .lock                 held by the one run that writes the folder (``filelock``: flock on
+                          POSIX, msvcrt's lock on Windows)
+    .lock-holder          which process holds it and since when (for the message of a refused run)
     manifest.json         identity (version, study hash, case fingerprint, chunk size), provenance,
                           timings, case counts, rejected cases, status, and the ledger ("stages")
     study.toml            the resolved study (every default and range written out)   stage "plan"
@@ -47,6 +49,7 @@ STUDY_FILE = "study.toml"
 CONFIGURATIONS = "configurations.csv"
 CONFIGURATIONS_TABLE = "configurations.parquet"
 LOCK = ".lock"
+LOCK_HOLDER = ".lock-holder"
 STAGING = ".staging"
 #: Stages in the order a run makes them; each is recorded in the ledger when done.
 STAGES = ("plan", "parts", "summary", "tables", "figures", "pictures", "report")
@@ -55,7 +58,7 @@ DELIVERABLES = {"summary": "summary.csv", "tables": "tables", "figures": "figure
 #: Manifest keys that must agree for a run to be resumed in a folder.
 IDENTITY_KEYS = ("study_hash", "cases_fingerprint", "chunk_size", "n_chunks", "precrash_version")
 #: Every name precrash writes in a results folder (``restart`` removes these and nothing else).
-OWN_NAMES = frozenset({LOCK, STAGING, MANIFEST, STUDY_FILE, CONFIGURATIONS, CONFIGURATIONS_TABLE, OUTCOMES_FOLDER, *DELIVERABLES.values()})
+OWN_NAMES = frozenset({LOCK, LOCK_HOLDER, STAGING, MANIFEST, STUDY_FILE, CONFIGURATIONS, CONFIGURATIONS_TABLE, OUTCOMES_FOLDER, *DELIVERABLES.values()})
 
 
 def _checksum(manifest: dict[str, Any]) -> str:
@@ -76,41 +79,40 @@ def _rel(path: Path, root: Path) -> str:
 
 
 class FolderLock:
-    """An exclusive lock on a results folder (``flock`` on ``DIR/.lock``; the file stays).
-
-    Where ``fcntl`` is missing (Windows) the lock is not taken.
-    """
+    """An exclusive lock on a results folder, on every platform (:mod:`filelock` on ``DIR/.lock``);
+    the holder writes its pid and start time into ``DIR/.lock-holder`` for the message that
+    refuses a second run. The lock ends with the holding process, however it ends."""
 
     def __init__(self, directory: Path):
+        from filelock import FileLock
+
         self.path = directory / LOCK
-        self._fd: int | None = None
+        self.holder = directory / LOCK_HOLDER
+        self._lock = FileLock(str(self.path))
 
     def acquire(self) -> None:
+        from filelock import Timeout
+
         try:
-            import fcntl
-        except ImportError:  # pragma: no cover - not on POSIX
-            return
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 200, 0).decode("utf-8", "replace").strip() or "another process"
-            os.close(fd)
+            self._lock.acquire(timeout=0)
+        except Timeout:
+            try:
+                holder = self.holder.read_text(encoding="utf-8", errors="replace").strip()[:200]
+            except OSError:
+                holder = ""
             raise PrecrashError(
-                f"{self.path.parent} is being written by another precrash run ({holder}); "
+                f"{self.path.parent} is being written by another precrash run ({holder or 'another process'}); "
                 "wait for it to end, or choose another --out"
             ) from None
+        try:
+            self.holder.write_text(f"pid {os.getpid()} since {time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n", encoding="utf-8")
         except BaseException:
-            os.close(fd)
+            self._lock.release()
             raise
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"pid {os.getpid()} since {time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n".encode(), 0)
-        self._fd = fd
 
     def release(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)  # closing drops the flock
-            self._fd = None
+        if self._lock.is_locked:
+            self._lock.release()
 
 
 class ResultsStore:
@@ -166,7 +168,7 @@ class ResultsStore:
 
     def _remove_results(self) -> None:
         for entry in self.directory.iterdir():
-            if entry.name == LOCK or not _is_own(entry.name):
+            if entry.name in (LOCK, LOCK_HOLDER) or not _is_own(entry.name):
                 continue
             if entry.is_dir() and not entry.is_symlink():
                 shutil.rmtree(entry)
