@@ -53,3 +53,36 @@ def test_the_summary_is_collapsible_and_the_weighted_tables_are_left_out(chromiu
     assert "<details" in summary and "<summary>Show the 23 configurations</summary>" in summary
     # the default cases' weights are nearly uniform: no share moves outside its interval
     assert "Weighted by the case weights —" not in text and "weighted table is left out" in text
+
+
+def _docs_study() -> dict:
+    """The study file of docs/study.md (the largest study of the docs: 45 configurations)."""
+    import re
+    import tomllib
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "docs" / "study.md").read_text(encoding="utf-8")
+    blocks = [tomllib.loads(b) for b in re.findall(r"```toml\n(.*?)```", text, flags=re.S)]
+    return next(b for b in blocks if "sweep" in b)
+
+
+@pytest.mark.browser
+def test_the_largest_study_of_the_docs_fits_a_laptop_window(chromium, tmp_path, case_store):
+    from precrash.report.benefit import SECTION_ID, SECTION_TITLE
+    from precrash.report.html import Section
+
+    data = _docs_study()
+    data["cases"] = {"source": case_store, "case_ids": ["SYN0001", "SYN0002", "SYN0003", "SYN0004"]}
+    results = run_study(study_from_dict(data), out=tmp_path / "docs-study", workers=1, progress=False, report=False)
+    assert results.manifest["n_configurations"] == 45
+    # every section a written report has; the figures left out (their images scale to the page)
+    extra = [Section(SECTION_ID, SECTION_TITLE, ""), Section("case-pictures", "Cases, one per crash cause", "")]
+    report = results.write_report(tmp_path / "report.html", figures={}, extra_sections=extra)
+    page = open_page(chromium, report, viewport=LAPTOP)
+    assert page.errors == [] and page.requests == []
+    page.evaluate("document.querySelectorAll('details').forEach(d => d.open = true)")
+    nav = page.evaluate("(() => {const r = document.querySelector('nav').getBoundingClientRect(); return {right: r.right, n: document.querySelectorAll('nav a').length}})()")
+    assert nav["n"] >= 10 and nav["right"] <= LAPTOP[0]
+    links = page.evaluate("Array.from(document.querySelectorAll('nav a')).map(a => a.getBoundingClientRect().right)")
+    assert max(links) <= LAPTOP[0]
+    assert page.evaluate("document.documentElement.scrollWidth") <= LAPTOP[0]

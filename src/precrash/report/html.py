@@ -32,8 +32,9 @@ _STYLE = """
 body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, sans-serif; margin: 0; color: #1b1b1b; }
 header, main { max-width: 1600px; margin: 0 auto; padding: 0 1.2rem; box-sizing: border-box; }
 header { padding-top: 1.2rem; }
-nav { position: sticky; top: 0; background: #fff; border-bottom: 1px solid #ddd; padding: .4rem 1.2rem; z-index: 1; }
-nav a { margin-right: .9rem; color: #1f4e79; text-decoration: none; font-size: .85rem; white-space: nowrap; }
+nav { position: sticky; top: 0; background: #fff; border-bottom: 1px solid #ddd; padding: .4rem 1.2rem; z-index: 1;
+      display: flex; flex-wrap: wrap; gap: .15rem .9rem; }
+nav a { color: #1f4e79; text-decoration: none; font-size: .85rem; white-space: nowrap; }
 section { margin: 1.6rem 0; }
 .notice { border-left: 4px solid #c60; background: #fff6ec; padding: 0.5rem 1rem; }
 tr.target td { background: #eef6ff; }
