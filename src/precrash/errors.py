@@ -81,5 +81,5 @@ def shown(value: object) -> str:
     """A value as a message shows it: numbers plainly (numpy's scalars as Python's, a float in its
     shortest exact form: ``1.5``, ``1e-07``, ``nan``; never ``np.float64(1.5)``), text quoted."""
     if type(value).__module__ == "numpy" and hasattr(value, "item"):
-        value = value.item()  # type: ignore[union-attr]
+        value = value.item()
     return repr(value)
