@@ -15,7 +15,7 @@ from pathlib import Path
 
 import typer
 
-from .errors import PrecrashError
+from .errors import PrecrashError, require_extra
 from .files import check_output_file, check_output_folder
 
 # Plain click help (rich_markup_mode=None): flags are shown as flags, not as "<bool>" options;
@@ -149,6 +149,7 @@ def simulate(
     engine: str = ENGINE,
     why: str | None = typer.Option(None, "--why", help="print the timeline that explains the cause of one case"),
     out: Path | None = typer.Option(None, "--out", help="outcome table, .csv or .parquet"),
+    case: list[str] = typer.Option([], "--case", help="a case id to simulate (repeatable; default: every case)"),
 ) -> None:
     """Re-simulate every case of SOURCE with a braking system fitted."""
     import pandas as pd
@@ -160,7 +161,7 @@ def simulate(
         check_output_file(out, (".csv", ".parquet"))
     progress = engine_progress(engine)
     config = configuration(system, sensor_set, v2x_ttc, friction_known, no_tte, set_, prediction)
-    cases = load_cases(source, paper_filter=paper_filter, dt=config.plant.dt_s)
+    cases = load_cases(source, paper_filter=paper_filter, dt=config.plant.dt_s, case_ids=case or None)
     if len(cases) == 0:
         reasons = "; ".join(f"{r.case_id}: {r.reason}" for r in cases.rejected[:5])
         raise PrecrashError(f"no usable case in {source}" + (f" ({reasons})" if reasons else ""))
@@ -277,13 +278,16 @@ def export_command(
     from .cases.sources import load_cases
     from .export import export_runs
 
+    formats = tuple(format_) or ("parquet", "csv", "xosc")
+    if "xosc" in formats:
+        require_extra("scenariogeneration", "precrash export's OpenSCENARIO files (leave them out with --format parquet --format csv)", "export")
     configs = [configuration(name, sensor_set, v2x_ttc, friction_known, no_tte, set_, prediction) for name in (system or ["none"])]
     cases = load_cases(source, paper_filter=paper_filter, dt=configs[0].plant.dt_s, case_ids=case or None)
     for rejection in cases.rejected:
         log.warning("rejected %s: %s", rejection.case_id, rejection.reason)
     if len(cases) == 0:
         raise PrecrashError(f"no usable case in {source}; nothing written")
-    files = export_runs(cases, None, configs, out, formats=tuple(format_) or ("parquet", "csv", "xosc"))
+    files = export_runs(cases, None, configs, out, formats=formats)
     typer.echo(f"exported {len(cases)} cases x {len(configs)} systems: {len(files['xosc'])} .xosc files, {len(files['tables'])} table files in {out}")
 # -- end of cases list and export ---------------------------------------------------------------------
 
@@ -357,10 +361,7 @@ def cases_calibrate(
     The shipped record is also where the model's default of evasion.lat_accel_mps2 lives: written
     there (--out src/precrash/data/synthetic_calibration.json), the chosen value is the default
     of every command, the Python API and every preset."""
-    try:
-        import scipy  # noqa: F401
-    except ImportError:
-        raise PrecrashError("precrash cases calibrate needs scipy: pip install 'precrash[calibrate]'") from None
+    require_extra("scipy", "precrash cases calibrate", "calibrate")
     from .cases.synthetic.calibrate import Settings, calibrate, finish, write_record
 
     if out.suffix.lower() != ".json":
@@ -489,13 +490,21 @@ def run_command(
     cases = results.manifest["cases"]
     runs = cases["n_cases"] * results.manifest["n_configurations"]
     if results.chunks_run and timings.get("runs_per_s"):
-        done = f"= {runs:,} runs simulated in {timings.get('simulate_s') or 0:.1f} s, {timings['runs_per_s']:,.0f} runs/s"
+        now = results.manifest["sessions"][-1].get("runs", runs) if results.manifest.get("sessions") else runs
+        done = (f"= {runs:,} runs" + (" simulated" if now == runs else f", {now:,} of them simulated now")
+                + f" in {timings.get('simulate_s') or 0:.1f} s, {timings['runs_per_s']:,.0f} runs/s")
     else:
-        done = "already simulated (every stored file verified)"
+        done = "already simulated" + ("" if results.repaired else " (every stored file verified)")
+    if results.repaired:
+        shown = ", ".join(results.repaired[:4]) + (f" and {len(results.repaired) - 4} more" if len(results.repaired) > 4 else "")
+        done += f"; repaired {shown} (every other stored file verified)"
     typer.echo(
         f"{results.study.name}: {cases['n_cases']} cases x {results.manifest['n_configurations']} configurations "
         f"{done}; {cases['n_rejected']} cases rejected"
     )
+    if results.on_default_set:
+        typer.echo("cases: the synthetic default set (made up from public statistics, calibrated on the paper's "
+                   "published cause shares): not GIDAS, its numbers are not GIDAS results (docs/synthetic-cases.md)")
     typer.echo(f"report: {out / 'report.html'}")
 # -- end of precrash run -------------------------------------------------------------------------------
 
