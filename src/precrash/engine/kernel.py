@@ -28,7 +28,10 @@ import numpy as np
 
 from ..cases.caseset import CaseSet
 from ..cases.model import KIND_CODE, TWO_WHEELERS
+from ..errors import ConfigurationError
 from ..systems.brakes import Configuration
+from ..systems.components import MAX_DELAY_S, MAX_POST_CRASH_S
+from ..systems.parameters import SETTINGS
 from . import channel
 from .curved import N_MOTION, motion_no_evade, motion_ttc, motion_x_crash, step_motions, straight_tube_distance
 from .layout import N_OUT, N_SIGNALS, OUTPUT_INDEX, SIGNAL_INDEX, STAGE_NAMES, STAGE_SIGNALS, summary_slot
@@ -104,6 +107,23 @@ def _delay_steps(delay_s: float, dt: float) -> int:
     return int(math.ceil(delay_s / dt - 1e-9))
 
 
+# The kernel's integer limits follow from the settings' bounds: the packed step counts are
+# float64 in the global vector and int64 in the loops; both hold them exactly far below 2**53.
+_MIN_DT_S = float(SETTINGS["plant.dt_s"].minimum or 0.0)
+#: Most steps of a delay (the longest delay at the shortest step).
+MAX_DELAY_STEPS = _delay_steps(MAX_DELAY_S, _MIN_DT_S)
+#: Most steps after the recorded crash (the longest post-crash time at the shortest step).
+MAX_POST_CRASH_STEPS = int(round(MAX_POST_CRASH_S / _MIN_DT_S))
+
+
+def _checked_steps(name: str, steps: int, most: int) -> int:
+    """A step count the kernel packs, refused beyond what the settings' bounds allow (a
+    configuration built around the validation, e.g. with ``model_construct``)."""
+    if not 0 <= steps <= most:
+        raise ConfigurationError(f"{name} gives {steps} steps; the engines take at most {most} (its bounds: `precrash settings`)")
+    return steps
+
+
 def pack_configuration(config: Configuration) -> tuple[np.ndarray, np.ndarray]:
     """The configuration's components as the kernel's (global vector, stage table): every read
     of a configuration by the kernel is here."""
@@ -111,13 +131,14 @@ def pack_configuration(config: Configuration) -> tuple[np.ndarray, np.ndarray]:
     dt = plant.dt_s
     g = np.zeros(N_GLOBAL)
     g[G_DT], g[G_POST], g[G_G] = dt, plant.post_crash_s, plant.g_mps2
+    _checked_steps("plant.post_crash_s", int(round(plant.post_crash_s / dt)), MAX_POST_CRASH_STEPS)
     g[G_FRICTION_KNOWN], g[G_FRICTION_CIRCLE] = float(plant.friction_known), float(plant.friction_circle)
     g[G_COS_HALF_FOV] = math.cos(math.radians(onboard.fov_deg) / 2.0)
     g[G_RANGE], g[G_MOUNT], g[G_RECOG] = onboard.range_m, onboard.mount_m, onboard.recognition_frac
-    g[G_ONB_STEPS] = _delay_steps(onboard.delay_s, dt)
+    g[G_ONB_STEPS] = _checked_steps("onboard.delay_s", _delay_steps(onboard.delay_s, dt), MAX_DELAY_STEPS)
     g[G_V2X_RANGE], g[G_V2X_EGO] = v2x.range_m, v2x.ego_antenna_frac
     g[G_V2X_OPP], g[G_V2X_TW] = v2x.opp_antenna_frac, v2x.two_wheeler_antenna_frac
-    g[G_V2X_STEPS] = _delay_steps(v2x.delay_s, dt)
+    g[G_V2X_STEPS] = _checked_steps("v2x.delay_s", _delay_steps(v2x.delay_s, dt), MAX_DELAY_STEPS)
     g[G_HORIZON], g[G_EVADE] = config.prediction.horizon_s, config.evasion.lat_accel_mps2
     g[G_STEER_RAD], g[G_OPP_ACC] = math.radians(causes.steering_threshold_deg), causes.opp_accel_threshold_mps2
     g[G_PB_ONBOARD] = float(config.pb.detect == "v2x+onboard")

@@ -31,6 +31,21 @@ PREDICTION_MODELS: tuple[str, ...] = ("cv", "ca", "ctrv", "route", "intent")
 #: Which sensors make the opponent known to the partial brake.
 PB_DETECTION: tuple[str, ...] = ("v2x", "v2x+onboard")
 
+# Physical bounds shared by several settings. Every setting has both ends; the engines' step
+# counts follow from them (``engine/kernel.py``: MAX_DELAY_STEPS, MAX_POST_CRASH_STEPS).
+#: Longest delay of a sensor, a link or a brake [s] (the paper's are 0.12 to 0.3 s).
+MAX_DELAY_S = 10.0
+#: Longest simulated time after the recorded crash [s] (a stop from 6 m/s at the smallest
+#: deceleration, 0.1 m/s^2).
+MAX_POST_CRASH_S = 60.0
+#: Longest TTC threshold [s]: the longest prediction horizon (no TTC beyond it is predicted).
+MAX_TTC_S = 30.0
+#: Largest acceleration, jerk and range a setting may take.
+MAX_ACCEL_MPS2 = 20.0
+MAX_JERK_MPS3 = 1000.0
+MAX_SENSOR_RANGE_M = 1000.0
+MAX_V2X_RANGE_M = 5000.0
+
 
 def setting(default: Any, unit: str, doc: str, *, ge: float | None = None, le: float | None = None,
             legacy: str | None = None, choices: tuple[str, ...] | None = None):
@@ -64,11 +79,12 @@ class BrakeStage(Component):
     """One brake stage (MODEL.md section 5): when it fires and how hard it brakes. The AEB."""
 
     max_decel_mps2: float = setting(9.0, "m/s^2", "maximum deceleration", ge=0.1, le=20.0)
-    jerk_mps3: float = setting(45.0, "m/s^3", "jerk of the deceleration ramp", ge=0.1)
-    delay_s: float = setting(0.12, "s", "brake application delay", ge=0.0)
-    ttc_threshold_s: float = setting(1.25, "s", "TTC threshold: fires only if the predicted TTC is at most this", ge=0.0)
-    ego_accel_threshold_mps2: float = setting(1.0, "m/s^2", "fires only if the ego acceleration is at most this")
-    safety_distance_m: float = setting(0.5, "m", "safety distance d_s around the opponent's tube", ge=0.0)
+    jerk_mps3: float = setting(45.0, "m/s^3", "jerk of the deceleration ramp", ge=0.1, le=MAX_JERK_MPS3)
+    delay_s: float = setting(0.12, "s", "brake application delay", ge=0.0, le=MAX_DELAY_S)
+    ttc_threshold_s: float = setting(1.25, "s", "TTC threshold: fires only if the predicted TTC is at most this", ge=0.0, le=MAX_TTC_S)
+    ego_accel_threshold_mps2: float = setting(1.0, "m/s^2", "fires only if the ego acceleration is at most this",
+                                              ge=-MAX_ACCEL_MPS2, le=MAX_ACCEL_MPS2)
+    safety_distance_m: float = setting(0.5, "m", "safety distance d_s around the opponent's tube", ge=0.0, le=10.0)
     use_tte: StrictBool = setting(True, "", "'no time to evade' is a trigger condition")
 
 
@@ -76,7 +92,7 @@ class PartialBrake(BrakeStage):
     """The V2X partial brake: a brake stage with its own defaults and its detecting sensors."""
 
     max_decel_mps2: float = setting(4.0, "m/s^2", "maximum deceleration", ge=0.1, le=20.0)
-    ttc_threshold_s: float = setting(2.0, "s", "TTC threshold, the V2X TTC: fires only if the predicted TTC is at most this", ge=0.0)
+    ttc_threshold_s: float = setting(2.0, "s", "TTC threshold, the V2X TTC: fires only if the predicted TTC is at most this", ge=0.0, le=MAX_TTC_S)
     use_tte: StrictBool = setting(False, "", "'no time to evade' is a trigger condition")
     detect: Literal["v2x", "v2x+onboard"] = setting(
         "v2x", "", "sensors that make the opponent known: 'v2x', or 'v2x+onboard' (either)"
@@ -87,20 +103,20 @@ class OnboardSensor(Component):
     """The onboard sensor cone of a sensor set (MODEL.md section 3)."""
 
     fov_deg: float = setting(120.0, "deg", "total opening angle", ge=0.0, le=360.0)
-    range_m: float = setting(120.0, "m", "range", ge=0.0)
-    mount_m: float = setting(0.25, "m", "mount point behind the ego's front, on its centre line", ge=0.0)
+    range_m: float = setting(120.0, "m", "range", ge=0.0, le=MAX_SENSOR_RANGE_M)
+    mount_m: float = setting(0.25, "m", "mount point behind the ego's front, on its centre line", ge=0.0, le=100.0)
     recognition_frac: float = setting(0.5, "-", "point of recognition, fraction of the opponent's length from its front", ge=0.0, le=1.0)
-    delay_s: float = setting(0.2, "s", "detection delay", ge=0.0)
+    delay_s: float = setting(0.2, "s", "detection delay", ge=0.0, le=MAX_DELAY_S)
 
 
 class V2XLink(Component):
     """The V2X "sensor": range, antennas, delay and channel (MODEL.md section 3)."""
 
-    range_m: float = setting(56.0, "m", "communication range, antenna to antenna", ge=0.0)
+    range_m: float = setting(56.0, "m", "communication range, antenna to antenna", ge=0.0, le=MAX_V2X_RANGE_M)
     ego_antenna_frac: float = setting(0.75, "-", "ego antenna, fraction of the ego's length from its front", ge=0.0, le=1.0)
     opp_antenna_frac: float = setting(0.75, "-", "opponent antenna (cars), fraction of its length from its front", ge=0.0, le=1.0)
     two_wheeler_antenna_frac: float = setting(0.5, "-", "antenna of bicycles and motorcycles, fraction of length", ge=0.0, le=1.0)
-    delay_s: float = setting(0.3, "s", "detection delay (message generation, latency, processing)", ge=0.0)
+    delay_s: float = setting(0.3, "s", "detection delay (message generation, latency, processing)", ge=0.0, le=MAX_DELAY_S)
     penetration_rate: float = setting(1.0, "-", "probability that the opponent is equipped (drawn per case)", ge=0.0, le=1.0)
     message_interval_s: float = setting(0.0, "s", "message (CAM) interval; 0 = the state arrives every step", ge=0.0, le=10.0)
     pdr_at_range: float = setting(1.0, "-", "packet delivery ratio at the range's edge; falls as (d/range)^2 from 1 at 0 m", ge=0.0, le=1.0)
@@ -118,7 +134,7 @@ class V2XLink(Component):
 class Prediction(Component):
     """How the systems predict the opponent and the conflict (MODEL.md section 4)."""
 
-    horizon_s: float = setting(6.0, "s", "prediction horizon", ge=0.1, le=30.0, legacy="horizon_s")
+    horizon_s: float = setting(6.0, "s", "prediction horizon", ge=0.1, le=MAX_TTC_S, legacy="horizon_s")
     model: Literal["cv", "ca", "ctrv", "route", "intent"] = setting(
         "cv", "", "prediction model: " + ", ".join(PREDICTION_MODELS), legacy="prediction_model", choices=PREDICTION_MODELS)
 
@@ -133,7 +149,7 @@ class Plant(Component):
     """The simulation and the brake plant (MODEL.md section 2 and 5)."""
 
     dt_s: float = setting(0.01, "s", "simulation step", ge=1e-4, le=0.1)
-    post_crash_s: float = setting(3.0, "s", "simulated time after the recorded crash time t_c", ge=0.0)
+    post_crash_s: float = setting(3.0, "s", "simulated time after the recorded crash time t_c", ge=0.0, le=MAX_POST_CRASH_S)
     g_mps2: float = setting(9.81, "m/s^2", "gravitational acceleration", ge=1.0, le=20.0)
     friction_known: StrictBool = setting(False, "", "stopping-distance plans use min(maximum, mu g) instead of the maximum")
     friction_circle: StrictBool = setting(False, "", "achieved deceleration limited by the friction circle with a_lat = v^2 kappa")
@@ -143,7 +159,8 @@ class CauseThresholds(Component):
     """Thresholds of the crash-cause analysis (MODEL.md section 6)."""
 
     steering_threshold_deg: float = setting(10.0, "deg", "cause Steering: heading change within the TTC window", ge=0.0, le=180.0)
-    opp_accel_threshold_mps2: float = setting(1.0, "m/s^2", "cause Opponent acceleration: |a| above this while known", ge=0.0)
+    opp_accel_threshold_mps2: float = setting(1.0, "m/s^2", "cause Opponent acceleration: |a| above this while known", ge=0.0,
+                                              le=MAX_ACCEL_MPS2)
 
 
 #: Group name (the prefix of the flat names) -> (component class, prefix of its Python keywords).

@@ -147,14 +147,22 @@ def validated(name: str, value: Any) -> Any:
         raise ConfigurationError(_message(name, error)) from None
 
 
+def _range(name: str) -> str:
+    """' (range 0 to 60 s)' for a setting with both bounds."""
+    spec = SETTINGS.get(name)
+    if spec is None or spec.minimum is None or spec.maximum is None:
+        return ""
+    return f" (range {spec.minimum:g} to {spec.maximum:g}{' ' + spec.unit if spec.unit not in ('', '-') else ''})"
+
+
 def _message(name: str, error: ValidationError) -> str:
     """One line for the first problem of a component's validation, naming the setting."""
     problem = error.errors()[0]
     value, context = problem.get("input"), problem.get("ctx") or {}
     if problem["type"] in ("greater_than_equal", "greater_than"):
-        return f"{name} = {value!r} is below its minimum {context.get('ge', context.get('gt'))}"
+        return f"{name} = {value!r} is below its minimum {context.get('ge', context.get('gt'))}{_range(name)}"
     if problem["type"] in ("less_than_equal", "less_than"):
-        return f"{name} = {value!r} is above its maximum {context.get('le', context.get('lt'))}"
+        return f"{name} = {value!r} is above its maximum {context.get('le', context.get('lt'))}{_range(name)}"
     if problem["type"].startswith("bool"):
         return f"{name} expects true or false, got {value!r}"
     if problem["type"] == "literal_error":
