@@ -17,6 +17,7 @@ import typer
 
 from .errors import PrecrashError
 from .files import check_output_file, check_output_folder
+from .printable import capped, printable
 
 # Plain click help (rich_markup_mode=None): flags are shown as flags, not as "<bool>" options;
 # tracebacks of real bugs without local variables (they can hold whole case sets).
@@ -51,13 +52,20 @@ def _global_options(
     configure_logging(level)
 
 
+class _SafeFormatter(logging.Formatter):
+    """Log lines with the control characters of ids and values escaped, each line capped."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        return capped(printable(super().format(record), lines=True))
+
+
 def configure_logging(level: int) -> None:
     """Diagnostics of the ``precrash`` loggers to stderr as ``LEVEL: message`` lines."""
     logger = logging.getLogger("precrash")
     logger.setLevel(level)
     if not any(getattr(h, "_precrash_cli", False) for h in logger.handlers):
         handler = logging.StreamHandler(sys.stderr)
-        handler.setFormatter(logging.Formatter("%(levelname)s: %(message)s"))
+        handler.setFormatter(_SafeFormatter("%(levelname)s: %(message)s"))
         handler._precrash_cli = True  # type: ignore[attr-defined]
         logger.addHandler(handler)
         logger.propagate = False
@@ -158,6 +166,8 @@ def simulate(
 
     if out is not None:
         check_output_file(out, (".csv", ".parquet"))
+        for beside in (".configurations.csv", ".rejected.csv"):  # written next to it
+            check_output_file(out.with_name(out.stem + beside), (".csv",))
     progress = engine_progress(engine)
     config = configuration(system, sensor_set, v2x_ttc, friction_known, no_tte, set_, prediction)
     cases = load_cases(source, paper_filter=paper_filter, dt=config.plant.dt_s)
@@ -179,7 +189,7 @@ def simulate(
     if why is not None:
         from .analysis.timeline import explain
 
-        typer.echo(explain(cases, why, config))
+        typer.echo(printable(explain(cases, why, config), lines=True))
 
 
 @app.command("settings")
@@ -210,7 +220,7 @@ def cases_info(
     from .cases.summary import composition_table
 
     cases = load_cases(source, paper_filter=paper_filter, ego_participant=ego_participant)
-    typer.echo(composition_table(cases, source))
+    typer.echo(printable(composition_table(cases, source), lines=True))
 
 
 @cases_app.command("convert")
@@ -250,9 +260,9 @@ def cases_list(
 
     cases = load_cases(source, paper_filter=paper_filter, ego_participant=ego_participant)
     for case in cases.cases:
-        typer.echo(case_line(case))
+        typer.echo(printable(case_line(case)))
     for rejection in cases.rejected:
-        typer.echo(f"{rejection.case_id}  rejected: {rejection.reason}")
+        typer.echo(capped(printable(f"{rejection.case_id}  rejected: {rejection.reason}")))
     log.info("%d cases, %d rejected", len(cases), len(cases.rejected))
 
 
@@ -311,7 +321,7 @@ def show(
         write_case_page(story, out)
     else:
         save_figure(story_figure(story), out)
-    typer.echo(f"{story.headline} ({story.configuration_line}) -> {out}")
+    typer.echo(printable(f"{story.headline} ({story.configuration_line}) -> {out}"))
 
 
 # ---- end of precrash show ------------------------------------------------------------------
@@ -528,7 +538,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         app(args=argv, prog_name="precrash")
     except PrecrashError as error:
-        typer.echo(f"error: {error}", err=True)
+        typer.echo(f"error: {capped(printable(error))}", err=True)
         sys.exit(2)
     except OSError as error:
         from .files import DISK_FULL, disk_full_message

@@ -143,6 +143,10 @@ def run_study(
     from .report.writer import write_deliverables
 
     check_main_guard_early(executor, workers, scheduler)
+    if scheduler is not None:
+        from .study.executors import check_scheduler
+
+        check_scheduler(scheduler)
     options = dict(workers=workers, executor=executor, scheduler=scheduler, chunk_size=chunk_size, progress=progress, on_chunk=on_chunk)
     if out is None:
         run, _ = simulate_study(study, **options)
@@ -154,7 +158,7 @@ def run_study(
     store = ResultsStore(out)
     try:
         with store.opened(restart=restart):
-            previous = store.read_manifest() if not restart else None
+            previous = store.read_manifest(rebuild=True) if not restart else None
             if draw_in_processes and (previous is None or previous.get("status") != "complete"):
                 from .report.drawing import start_server
 

@@ -51,6 +51,13 @@ def given_mass(mass_kg: float) -> float | None:
 
 #: Largest coordinate of a trajectory [m] (every reader checks it too, naming its own row).
 MAX_COORDINATE_M = 1e7
+#: Largest heading [rad] (unwrapped: 1,600 turns), speed [m/s] and |acceleration| [m/s^2] of a
+#: trajectory; beyond them a value is a unit error or damage, not a recording.
+MAX_HEADING_RAD = 1e4
+MAX_SPEED_MPS = 1e3
+MAX_ACCELERATION_MPS2 = 1e3
+#: Largest expansion weight of a case [-] (the real crashes one case stands for).
+MAX_WEIGHT = 1e6
 
 TRAJECTORY_COLUMNS: tuple[str, ...] = ("t", "x", "y", "psi", "v", "a")
 
@@ -178,8 +185,8 @@ class Case:
             raise InputError(f"the ego must be a passenger car ('car'), not {self.ego.kind!r}", table="ego")
         if not (math.isfinite(self.mu) and 0.0 < self.mu <= MU_MAX):
             raise InputError(f"road friction mu must be in (0, {MU_MAX}], got {self.mu!r}", column="mu")
-        if not (math.isfinite(self.weight) and self.weight > 0.0):
-            raise InputError(f"expansion weight must be a positive number, got {self.weight!r}", column="weight")
+        if not (math.isfinite(self.weight) and 0.0 < self.weight <= MAX_WEIGHT):
+            raise InputError(f"expansion weight must be a positive number of at most {MAX_WEIGHT:g}, got {self.weight!r}", column="weight")
         ego_t, opp_t = self.ego.trajectory.t, self.opponent.trajectory.t
         start, end = max(ego_t[0], opp_t[0]), min(ego_t[-1], opp_t[-1])
         if end <= start:
@@ -241,7 +248,7 @@ def _validate_participant(participant: Participant, role: str) -> None:
         if value > MAX_SIZE_M:
             raise InputError(f"{name} {value:g} m is more than {MAX_SIZE_M:g} m", table=role, column=name)
     trajectory = t = participant.trajectory
-    if _plausible(t.t, t.x, t.y, t.psi, t.v, t.a, MAX_COORDINATE_M, SPEED_NOISE_MPS):
+    if _plausible(t.t, t.x, t.y, t.psi, t.v, t.a, MAX_COORDINATE_M, SPEED_NOISE_MPS, MAX_HEADING_RAD, MAX_SPEED_MPS, MAX_ACCELERATION_MPS2):
         return  # the checks below would all pass: they are run to find the first failing one
     table = f"{role} trajectory"
     n = len(trajectory)
@@ -254,6 +261,9 @@ def _validate_participant(participant: Participant, role: str) -> None:
             raise InputError(f"value {column[row]!r} is not a finite number", table=table, column=name, row=row)
         if name in ("x", "y") and (far := np.flatnonzero(np.abs(column) > MAX_COORDINATE_M)).size:
             raise InputError(f"position {column[far[0]]:g} m is beyond {MAX_COORDINATE_M:g} m", table=table, column=name, row=int(far[0]))
+        bound = {"psi": (MAX_HEADING_RAD, "heading", "rad"), "v": (MAX_SPEED_MPS, "speed", "m/s"), "a": (MAX_ACCELERATION_MPS2, "acceleration", "m/s^2")}.get(name)
+        if bound is not None and (far := np.flatnonzero(np.abs(column) > bound[0])).size:
+            raise InputError(f"{bound[1]} {column[far[0]]:g} {bound[2]} is beyond {bound[0]:g} {bound[2]}", table=table, column=name, row=int(far[0]))
     if n < 2:
         raise InputError(f"a trajectory needs at least 2 samples, got {n}", table=table)
     steps = np.diff(trajectory.t)
@@ -276,11 +286,11 @@ def _validate_participant(participant: Participant, role: str) -> None:
 
 
 @nb.njit(cache=True)
-def _plausible(t, x, y, psi, v, a, max_coordinate, speed_noise):
+def _plausible(t, x, y, psi, v, a, max_coordinate, speed_noise, max_heading, max_speed, max_accel):
     """Whether a trajectory (its columns, :data:`TRAJECTORY_COLUMNS`) passes every check of
     :func:`_validate_participant`, in one compiled pass: columns of one length, at least 2
     samples, finite values, positions within ``max_coordinate`` [m], time increasing, speeds
-    not below ``-speed_noise`` [m/s]."""
+    not below ``-speed_noise`` [m/s], headings, speeds and accelerations within their bounds."""
     n = t.shape[0]
     if n < 2 or x.shape[0] != n or y.shape[0] != n or psi.shape[0] != n or v.shape[0] != n or a.shape[0] != n:
         return False
@@ -289,6 +299,8 @@ def _plausible(t, x, y, psi, v, a, max_coordinate, speed_noise):
                 and np.isfinite(v[i]) and np.isfinite(a[i])):
             return False
         if abs(x[i]) > max_coordinate or abs(y[i]) > max_coordinate or v[i] < -speed_noise:
+            return False
+        if abs(psi[i]) > max_heading or v[i] > max_speed or abs(a[i]) > max_accel:
             return False
         if i > 0 and t[i] - t[i - 1] <= 0.0:
             return False

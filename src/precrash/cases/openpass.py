@@ -22,9 +22,9 @@ tables (within 1e-8 m).
 Mapping: participant 1 (``ego_participant``) is the first entity (openPASS ``Agent_0``); the
 friction is the ego vehicle's ``FrictionCoefficient``; ``view_object`` lines become obstruction
 polygons (the repeated closing point dropped), every other scenery element goes to
-``Case.scenery`` under its tag. The case id is the number that ends the nearest folder name
-that ends in four or more digits (``.../1000232/0-0-0/Default/configs`` -> ``1000232``), else
-the folder name.
+``Case.scenery`` under its tag. The case id is the number that ends the folder's name when it
+ends in four or more digits; for openPASS's ``configs`` folder the nearest of the three folders
+above it that does (``.../1000232/0-0-0/Default/configs`` -> ``1000232``); else the folder name.
 """
 
 from __future__ import annotations
@@ -135,17 +135,29 @@ def _scenario_file(folder: Path) -> Path:
         if named is not None and named.text and named.text.strip():
             name = named.text.strip()
     scenario = folder / name
-    if not scenario.is_file():
-        raise InputError(f"the openPASS case has no scenario file {name}", file=str(folder))
+    shown = name if len(name) <= 80 else f"{name[:80]}... ({len(name)} characters)"
+    try:
+        found = scenario.is_file()
+    except (OSError, ValueError) as error:  # a name longer than the file system allows, a NUL
+        raise InputError(f"the scenario file {shown!r} is not a usable path ({error.strerror if isinstance(error, OSError) else error})",
+                         file=str(folder / SIMULATION_CONFIG)) from None
+    if not found:
+        raise InputError(f"the openPASS case has no scenario file {shown}", file=str(folder))
     return scenario
 
 
 def _case_id(folder: Path) -> str:
-    for part in (folder.resolve(), *folder.resolve().parents):
+    """The folder's own number; for a ``configs`` folder of openPASS's result layout
+    (``<case>/<variant>/<run>/configs``) that of the nearest of the three folders above it; else
+    the folder's name. Other ancestors are not asked: ``/data/2024/a`` and ``/data/2024/b`` are
+    cases ``a`` and ``b``, not both ``2024``."""
+    resolved = folder.resolve()
+    candidates = [resolved, *resolved.parents[:3]] if resolved.name == "configs" else [resolved]
+    for part in candidates:
         match = _CASE_NUMBER.search(part.name)
         if match:
             return match.group(1)
-    return folder.resolve().name
+    return resolved.name
 
 
 def _scenery(file: Path) -> dict[str, list[np.ndarray]]:

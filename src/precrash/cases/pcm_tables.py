@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..limits import check_count
 
 #: Access back ends: ``auto`` (mdbtools when installed, else access-parser), or one of them.
 ACCESS_BACKENDS = ("auto", "mdbtools", "access-parser")
@@ -288,6 +289,7 @@ def _read_csv_folder(path: Path) -> Tables:
             text = file.read_text(encoding="utf-8-sig")
         except (OSError, UnicodeDecodeError) as error:
             raise InputError(f"cannot read the CSV table: {error}", file=str(file)) from None
+        check_count("rows", max(0, text.count("\n") - 1), "the CSV table", file=str(file))
         tables[file.stem.lower()] = _parse_csv_text(text, file.stem, str(file))
     return tables
 

@@ -27,6 +27,8 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import InputError
+from ..files import check_input, shown_path
+from ..limits import check_count
 from .caseset import DEFAULT_DT_S, CaseSet
 from .model import Case, Rejection
 
@@ -136,33 +138,49 @@ def read_source(source, *, ego_participant: int | None = None) -> Loaded:
 
         return ncap_cases(text[len("ncap:") :]), []
     path = Path(text)
+    shown = shown_path(text)
     try:
         exists = path.exists()
     except (OSError, ValueError) as error:  # a name too long for the system, a NUL in it
-        shown = text if len(text) <= 200 else text[:200] + f"... ({len(text)} characters)"
         raise InputError(f"not a usable path ({error.strerror if isinstance(error, OSError) else error})", file=shown) from None
     if not exists:
-        raise InputError("no such file or folder (a source is 'default', 'ncap:...', a case store, a PCM database, an openPASS case, an .xosc file or a folder of trajectory tables)", file=text)
+        raise InputError("no such file or folder (a source is 'default', 'ncap:...', a case store, a PCM database, an openPASS case, an .xosc file or a folder of trajectory tables)", file=shown)
+    check_input(path)  # a FIFO, socket or device (or a folder holding one) is refused before it is opened
     if path.is_dir():
-        from .trajectory_tables import is_trajectory_tables
-
-        if is_trajectory_tables(path):
-            return _tables(path, ego_participant)
-        if (path / "sceneryConfiguration.xml").is_file():
-            return _openpass(path, ego_participant)
-        if any(path.glob("*.csv")):
-            return _pcm(path, ego_participant)
-        if any(path.glob("*.xosc")):
-            return _openscenario_folder(path, ego_participant)
-        raise InputError(
-            "folder holds neither trajectory tables (samples.csv/.parquet or mapping.toml), PCM CSV tables nor an openPASS "
-            "sceneryConfiguration.xml",
-            file=text,
-        )
+        formats = folder_formats(path)
+        if len(formats) > 1:
+            raise InputError(f"the folder mixes {' and '.join(formats)}; put each source in a folder of its own", file=shown)
+        reader = {"trajectory tables": _tables, "an openPASS case": _openpass, "PCM CSV tables": _pcm,
+                  ".xosc files": _openscenario_folder}.get(formats[0] if formats else "")
+        if reader is None:
+            raise InputError(
+                "folder holds neither trajectory tables (samples.csv/.parquet or mapping.toml), PCM CSV tables nor an openPASS "
+                "sceneryConfiguration.xml",
+                file=shown,
+            )
+        return reader(path, ego_participant)
     reader = _BY_SUFFIX.get(path.suffix.lower())
     if reader is None:
         raise InputError(f"unknown kind of case source {path.suffix!r} (known: {', '.join(sorted(_BY_SUFFIX))})", file=text)
     return reader(path, ego_participant)
+
+
+def folder_formats(path: Path) -> list[str]:
+    """The case formats a folder holds, by their files: trajectory tables (``samples.*`` or
+    ``mapping.toml``), an openPASS case (``sceneryConfiguration.xml``), PCM CSV tables
+    (``participant_data.csv`` or ``dynamics.csv``; or any ``.csv`` file where nothing else is) and ``.xosc`` files (an openPASS case's own ``.xosc`` files belong to it)."""
+    from .trajectory_tables import MAPPING_FILE, SUFFIXES, TABLES
+
+    names = {entry.name for entry in path.iterdir()}
+    tables = (MAPPING_FILE in names) or any(f"samples{s}" in names for s in SUFFIXES)
+    openpass = "sceneryConfiguration.xml" in names
+    table_files = {f"{t}{s}" for t in TABLES for s in SUFFIXES} if tables else set()
+    lowered = {n.lower() for n in names}
+    other_csv = any(n.endswith(".csv") and n not in table_files for n in lowered)
+    csv = bool(lowered & {"participant_data.csv", "dynamics.csv"}) or (other_csv and not tables and not openpass)
+    xosc = any(n.lower().endswith(".xosc") for n in names) and not openpass
+    found = [("trajectory tables", tables), ("an openPASS case", openpass), ("PCM CSV tables", csv), (".xosc files", xosc)]
+    return [name for name, present in found if present]
 
 
 def unknown_case_message(missing: list[str], ids: list[str], source) -> str:
@@ -198,6 +216,7 @@ def load_cases(
     """
     started = time.perf_counter()
     cases, rejected = read_source(source, ego_participant=ego_participant)
+    check_count("cases", len(cases) + len(rejected), "the source", file=shown_path(str(source)) if isinstance(source, (str, Path)) else None)
     log.info("read %d cases from %s in %.2f s (%d rejected by the reader)", len(cases), str(source)[:200], time.perf_counter() - started, len(rejected))
     if case_ids is not None:
         wanted = {str(c) for c in case_ids}

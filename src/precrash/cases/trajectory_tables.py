@@ -17,8 +17,10 @@ each a ``<name>.csv`` or ``<name>.parquet`` file:
 - ``obstructions`` (optional): ``case_id``, ``obstruction``, ``x``, ``y``: polygon vertices in
   row order.
 
-The mapping file ``mapping.toml`` (optional; every key optional) states units, the reference
-point, the largest gap, column names and table files::
+The mapping file ``mapping.toml`` (optional) states units, the reference point, the largest gap,
+column names and table files; where there is one, it names every unit and the reference point
+(an empty or truncated one is an error listing what is missing; without a mapping file the
+tables are in SI units, radians, about the centre)::
 
     [units]
     length = "m"            # m, cm, mm (lengths, positions, ref_to_front)
@@ -54,7 +56,6 @@ from __future__ import annotations
 
 import csv
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, overload
@@ -63,6 +64,8 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
+from ..files import load_toml
+from ..limits import check_count, count_lines
 from .kinematics import speed_and_acceleration
 from .model import MU_MAX, PARTICIPANT_KINDS, Case, Participant, Rejection, Trajectory
 from .pcm import MAX_COORDINATE_M, MAX_RECORDING_S
@@ -125,12 +128,7 @@ class Mapping:
 def read_mapping(file: Path) -> Mapping:
     """The mapping of a ``mapping.toml`` file (see the module docstring)."""
     where = str(file)
-    if file.stat().st_size > 1_000_000:
-        raise InputError("the mapping file is larger than 1 MB", file=where)
-    try:
-        data = tomllib.loads(file.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError, RecursionError) as error:
-        raise InputError(f"not a readable TOML mapping: {error}", file=where) from None
+    data = load_toml(file, 1_000_000, "mapping file")
     known_sections = {"units", "reference", "sampling", "tables", "columns"}
     unknown = set(data) - known_sections
     if unknown:
@@ -138,6 +136,7 @@ def read_mapping(file: Path) -> Mapping:
     section = lambda name: _table(data, name, where)  # noqa: E731
     units, scale = {}, {}
     given_units = section("units")
+    missing = [f"[units] {q}" for q in UNITS if q not in given_units]
     for quantity, choices in UNITS.items():
         unit = given_units.pop(quantity, next(iter(choices)))
         if not isinstance(unit, str) or unit not in choices:  # a TOML table or array is no unit (nor hashable)
@@ -149,6 +148,11 @@ def read_mapping(file: Path) -> Mapping:
     point = reference.get("point", "centre")
     if not isinstance(point, str) or point not in REFERENCE_POINTS:
         raise InputError(f"[reference] point = {point!r} is not one of {', '.join(REFERENCE_POINTS)}", file=where)
+    if "point" not in reference:
+        missing.append("[reference] point")
+    if missing:  # a truncated mapping must not fall back to SI units silently
+        raise InputError(f"the mapping does not state {', '.join(missing)}; a mapping.toml names every unit "
+                         f"({', '.join(UNITS)}) and the reference point (a folder without one: SI units, the centre)", file=where)
     gap = section("sampling").get("max_gap_s", DEFAULT_MAX_GAP_S)
     if not isinstance(gap, (int, float)) or isinstance(gap, bool) or not 0.0 < gap <= MAX_RECORDING_S:
         raise InputError(f"[sampling] max_gap_s must be a number of seconds in (0, {MAX_RECORDING_S:g}], got {gap!r}", file=where)
@@ -218,11 +222,13 @@ def _read_frame(file: Path, table: str, mapping: Mapping) -> pd.DataFrame:
 
             names = list(pq.read_schema(file).names)
             _check_header(names, where, table)
+            check_count("rows", pq.read_metadata(file).num_rows, "the table", file=where, table=table)
             frame = pq.read_table(file).to_pandas()
         elif suffix == ".csv":
             with file.open(newline="", encoding="utf-8-sig") as handle:
                 header = next(csv.reader(handle), [])
             _check_header(header, where, table)
+            check_count("rows", max(0, count_lines(file) - 1), "the table", file=where, table=table)  # before it is parsed
             frame = pd.read_csv(file, dtype=str, keep_default_na=False, encoding="utf-8-sig")
         else:
             raise InputError(f"a table file ends in .csv or .parquet, not {file.suffix!r}", file=where, table=table)

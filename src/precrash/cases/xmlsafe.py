@@ -20,6 +20,7 @@ import defusedxml
 import defusedxml.ElementTree as SafeTree
 
 from ..errors import InputError
+from ..files import read_bounded
 
 #: Largest XML file read [bytes].
 MAX_XML_BYTES = 64 * 1024**2
@@ -84,7 +85,7 @@ class _BoundedBuilder(TreeBuilder):
 def _bounded_parse(path: Path) -> Element:
     """Parse the whole file in one feed (expat re-scans a long token at every chunk boundary,
     which makes a 17 MB attribute read in chunks take 30 s) with the bounds of the module."""
-    data = path.read_bytes()
+    data = read_bounded(path, MAX_XML_BYTES, "XML file")  # counted as read: a link to a device or a growing file stops here
     parser = SafeTree.XMLParser(target=_BoundedBuilder(str(path)), forbid_dtd=True, forbid_entities=True, forbid_external=True)
     parser.feed(data)
     return parser.close()

@@ -35,6 +35,7 @@ from matplotlib.ticker import MaxNLocator
 from ..figure_files import figure_bytes as figure_bytes
 from ..figure_files import save_figure as save_figure
 from ..geometry import rectangle_corners
+from ..printable import printable
 from .case_story import STAGE_SHORT, CaseStory, Moment, case_story
 
 #: Face colour of view obstructions (opaque, drawn above the sensor cone and the V2X range);
@@ -608,8 +609,9 @@ def story_figure(story: CaseStory, *, width_in: float = 12.0) -> Figure:
 
 def literal_text(text: str) -> str:
     """``text`` drawn as it is by matplotlib: ``$`` escaped, so that a case id such as
-    ``x$\\foo$`` is not parsed as mathtext (which would fail or draw something else)."""
-    return str(text).replace("$", r"\$")
+    ``x$\\foo$`` is not parsed as mathtext (which would fail or draw something else), and
+    control characters written as escapes (``\\x1b``: no glyph, and not allowed in an SVG)."""
+    return printable(text, lines=True).replace("$", r"\$")
 
 
 def plot_case(

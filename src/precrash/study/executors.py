@@ -371,6 +371,29 @@ class DaskExecutor:
                 client.cancel(list(futures))
 
 
+def check_scheduler(address: str, timeout_s: float = 5.0) -> None:
+    """Raise :class:`ConfigurationError` (one line) unless a Dask scheduler's address can be
+    reached: before any folder is made or any case is read, instead of Dask's retries for 30 s."""
+    import socket
+    from urllib.parse import urlsplit
+
+    shown = address if len(address) <= 200 else f"{address[:200]}... ({len(address)} characters)"
+    try:
+        parts = urlsplit(address if "://" in address else f"tcp://{address}")
+        host, port = parts.hostname, parts.port
+    except ValueError as error:
+        raise ConfigurationError(f"--scheduler {shown!r} is not an address like tcp://host:8786 ({error})") from None
+    if parts.scheme not in ("tcp", "tls") or not host or port is None:
+        if parts.scheme in ("tcp", "tls"):
+            raise ConfigurationError(f"--scheduler {shown!r} is not an address like tcp://host:8786 (host and port)")
+        return  # another transport (inproc, ucx): left to Dask
+    try:
+        socket.create_connection((host, port), timeout=timeout_s).close()
+    except OSError as error:
+        reason = error.strerror or type(error).__name__
+        raise ConfigurationError(f"--scheduler {shown}: no Dask scheduler reachable there ({reason}); start it, or leave out --scheduler") from None
+
+
 def make_executor(executor: str = "local", workers: int | None = None, scheduler: str | None = None, cases: CaseSet | None = None):
     """An executor by name.
 

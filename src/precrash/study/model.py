@@ -45,6 +45,7 @@ from typing import Any, Union
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import ConfigurationError, InputError
+from ..files import check_input, load_toml
 from ..systems import parameters as settings
 from ..systems.brakes import system_name
 from ..systems.sensors import sensor_set_name
@@ -419,20 +420,10 @@ def _resolve_source(data: dict[str, Any], folder: Path) -> dict[str, Any]:
 def load_study(path: str | Path) -> Study:
     """Read and validate a study file (TOML)."""
     path = Path(path)
+    check_input(path)  # a FIFO, socket or device is refused before it is opened
     if not path.is_file():
         raise InputError("no such study file", file=str(path))
-    if path.stat().st_size > MAX_STUDY_FILE_BYTES:
-        raise InputError(f"{path.stat().st_size} bytes; a study file has at most {MAX_STUDY_FILE_BYTES}", file=str(path))
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"not valid TOML: {error}", file=str(path)) from None
-    except UnicodeDecodeError:
-        raise InputError("not a text file", file=str(path)) from None
-    except RecursionError:
-        raise InputError("values nested too deeply (TOML arrays or tables inside each other); a study file needs a few levels", file=str(path)) from None
-    except OSError as error:
-        raise InputError(f"cannot read it ({error.strerror})", file=str(path)) from None
+    data = load_toml(path, MAX_STUDY_FILE_BYTES, "study file")
     return study_from_dict(_resolve_source(data, path.parent), file=str(path))
 
 
