@@ -115,3 +115,25 @@ def test_a_folder_killed_before_its_first_manifest_resumes_without_restart(tmp_p
     (out / ".lock").write_text("")
     run_study(study_file, out=out, workers=1, chunk_size=3, progress=False, report=False)
     assert folder_digest(out) == outcome_digest(clean_run[0])
+
+
+@pytest.mark.parametrize("where", ["host", "part hash"])
+def test_a_damaged_manifest_is_rebuilt_from_the_files_that_verify(copy, study_file, clean_run, where, caplog):
+    """One flipped bit in manifest.json: a run rebuilds the ledger from the identity and part hashes
+    the file still holds, keeps every part whose file has its hash and needs no --restart."""
+    path = copy / "manifest.json"
+    text = path.read_text()
+    if where == "host":
+        offset = text.index('"host"') + len('"host": {"') + 2  # inside the provenance, outside identity and hashes
+    else:
+        offset = text.index('"outcomes/part-00003.parquet": "') + len('"outcomes/part-00003.parquet": "') + 10
+    damaged = bytearray(text.encode())
+    damaged[offset] ^= 0x01
+    path.write_bytes(bytes(damaged))
+    with pytest.raises(InputError, match="manifest.json: the manifest is damaged.*run the study again to rebuild it"):
+        load_results(copy)
+    again = run_study(study_file, out=copy, workers=1, progress=False)
+    assert again.chunks_run == (0 if where == "host" else 1)  # only the part whose hash was hit is simulated again
+    assert "rebuilt from the files that verify" in caplog.text
+    assert folder_digest(copy) == clean_run[2]
+    load_results(copy)

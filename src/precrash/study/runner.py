@@ -121,7 +121,7 @@ def simulate_study(
     cases_fingerprint = fingerprint(cases)
     CASES.prime(spec, cases, cases_fingerprint)
 
-    previous = store.read_manifest() if store is not None else None
+    previous = store.read_manifest(rebuild=True) if store is not None else None
     size = _chunk_size(previous, chunk_size)
     chunks = plan_chunks(len(cases), len(planned), size)
     identity = {

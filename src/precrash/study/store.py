@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
+import re
 import shutil
 import time
 from collections.abc import Iterable, Iterator
@@ -40,6 +42,8 @@ from ..errors import InputError, PrecrashError
 from ..files import fsync_path, sha256_file, write_atomic
 from ..schema import write_parquet
 from .executors import Chunk
+
+log = logging.getLogger(__name__)
 
 OUTCOMES_FOLDER = "outcomes"
 MANIFEST = "manifest.json"
@@ -180,22 +184,58 @@ class ResultsStore:
                     leftover.unlink(missing_ok=True)
 
     # -- manifest ---------------------------------------------------------------------------------
-    def read_manifest(self) -> dict[str, Any] | None:
-        """The manifest, None where there is none; a damaged one is an error naming the file."""
+    def read_manifest(self, *, rebuild: bool = False) -> dict[str, Any] | None:
+        """The manifest, None where there is none; a damaged one is an error naming the file.
+
+        With ``rebuild`` (a run, which verifies every file it keeps) a damaged manifest whose
+        identity can still be read is rebuilt instead (:meth:`_salvage`).
+        """
         path = self.directory / MANIFEST
         if not path.is_file():
             return None
+        data = path.read_bytes()
         try:
-            manifest = json.loads(path.read_bytes().decode("utf-8"))
+            manifest = json.loads(data.decode("utf-8"))
         except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
-            raise InputError(f"the manifest is damaged ({type(error).__name__}); pass --restart to start the run afresh", file=str(path)) from None
+            return self._damaged(path, data, f"the manifest is damaged ({type(error).__name__})", rebuild)
         if not isinstance(manifest, dict) or not isinstance(manifest.get("stages", {}), dict):
-            raise InputError("the manifest is damaged (not a precrash manifest); pass --restart to start the run afresh", file=str(path))
+            return self._damaged(path, data, "the manifest is damaged (not a precrash manifest)", rebuild)
         checksum = manifest.pop("checksum", None)
         if checksum != _checksum(manifest):
-            raise InputError("the manifest is damaged (its checksum differs) or was written by an older precrash; "
-                             "pass --restart to start the run afresh", file=str(path))
+            return self._damaged(path, data, "the manifest is damaged (its checksum differs) or was written by an older precrash", rebuild)
         return manifest
+
+    def _damaged(self, path: Path, data: bytes, problem: str, rebuild: bool) -> dict[str, Any]:
+        salvaged = self._salvage(data) if rebuild else None
+        if salvaged is None:
+            hint = "run the study again to rebuild it from the files that verify, or pass --restart" if not rebuild else \
+                "its identity (study, cases, chunks, version) cannot be read back; pass --restart to start the run afresh"
+            raise InputError(f"{problem}; {hint}", file=str(path))
+        if not getattr(self, "_said_rebuilt", False):  # a run reads the manifest more than once
+            self._said_rebuilt = True
+            log.warning("%s: %s; rebuilt from the files that verify (%d outcome parts listed, each kept if its file has the listed hash; "
+                        "tables, figures and report made again)", path, problem, len(salvaged["stages"]["parts"]["files"]))
+        return salvaged
+
+    @staticmethod
+    def _salvage(data: bytes) -> dict[str, Any] | None:
+        """What a damaged manifest still says: its identity (every key of IDENTITY_KEYS, each as
+        it was written) and the SHA-256 recorded for each outcome part. None when any identity
+        key cannot be read. A part is kept only if its file has the recorded hash (checked by
+        :meth:`finished`), so a damaged hash costs that part, not the run; the plan and the
+        deliverables are made again (minutes at most, never the simulation)."""
+        text = data.decode("utf-8", errors="replace")
+        identity: dict[str, Any] = {}
+        for key in IDENTITY_KEYS:
+            found = re.findall(rf'"{key}":\s*("(?:[^"\\\n]|\\.)*"|-?\d+)\s*[,\n}}]', text)
+            if len(found) != 1:
+                return None
+            try:
+                identity[key] = json.loads(found[0])
+            except json.JSONDecodeError:
+                return None
+        parts = dict(re.findall(rf'"({OUTCOMES_FOLDER}/part-\d{{5}}\.parquet)":\s*"([0-9a-f]{{64}})"', text))
+        return {**identity, "stages": {"parts": {"files": parts, "complete": False}}, "status": "running", "sessions": [], "timings": {}}
 
     def write_manifest(self, manifest: dict[str, Any] | None = None) -> None:
         if manifest is not None:
@@ -210,7 +250,7 @@ class ResultsStore:
         The earlier ledger is kept (and verified stage by stage later); a folder holding a run
         of another identity is refused.
         """
-        previous = self.read_manifest()
+        previous = self.read_manifest(rebuild=True)
         if previous is not None:
             differing = [key for key in IDENTITY_KEYS if previous.get(key) != identity.get(key)]
             if differing:
