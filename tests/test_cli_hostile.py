@@ -294,3 +294,11 @@ def test_simulate_and_show_refuse_to_write_through_a_link(capsys, tmp_path):
     (tmp_path / "o.svg").symlink_to(tmp_path / "elsewhere.svg")
     one_line_error(*run_cli(capsys, "show", "default", "SYN0001", "--out", str(tmp_path / "o.svg")), "symbolic link")
     assert target.read_text() == "keep" and not (tmp_path / "elsewhere.svg").exists()
+
+
+def test_export_and_compare_check_their_folder_before_any_work(capsys, tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    one_line_error(*run_cli(capsys, "export", "default", "--format", "csv", "--out", str(blocker / "x")), "is a file")
+    one_line_error(*run_cli(capsys, "export", "default", "--out", str(tmp_path / ("e" * 300))), "longer than the file system allows")
+    one_line_error(*run_cli(capsys, "compare", str(tmp_path), str(tmp_path), "--out", str(blocker)), "is a file, not a folder")

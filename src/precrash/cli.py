@@ -285,6 +285,7 @@ def export_command(
     from .cases.sources import load_cases
     from .export import export_runs
 
+    check_output_folder(out)
     configs = [configuration(name, sensor_set, v2x_ttc, friction_known, no_tte, set_, prediction) for name in (system or ["none"])]
     cases = load_cases(source, paper_filter=paper_filter, dt=configs[0].plant.dt_s, case_ids=case or None)
     for rejection in cases.rejected:
@@ -504,8 +505,7 @@ def compare(
     from .report.compare import compare_outcomes, write_comparison
     from .results import load_results
 
-    if out.exists() and not out.is_dir():
-        raise PrecrashError(f"--out {out} is a file, not a folder")
+    check_output_folder(out)
     first, second = load_results(a), load_results(b)
     comparison = compare_outcomes(first.outcomes, second.outcomes)
     if comparison.table.empty:

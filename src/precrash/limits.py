@@ -10,6 +10,9 @@ limit              variable                default     what it counts
 rows               ``PRECRASH_MAX_ROWS``   2,000,000   data rows of one table (trajectory tables,
                                                        PCM CSV tables)
 cases              ``PRECRASH_MAX_CASES``  100,000     cases of one source
+elements           ``PRECRASH_MAX_XML_``   1,000,000   elements of one XML file (OpenSCENARIO,
+                   ``ELEMENTS``                        openPASS): about 330,000 trajectory points,
+                                                       which parse in at most about 1 GB
 =================  ======================  ==========  ==========================================
 """
 
@@ -20,7 +23,8 @@ import os
 from .errors import ConfigurationError, InputError
 
 #: limit -> (environment variable, default).
-LIMITS: dict[str, tuple[str, int]] = {"rows": ("PRECRASH_MAX_ROWS", 2_000_000), "cases": ("PRECRASH_MAX_CASES", 100_000)}
+LIMITS: dict[str, tuple[str, int]] = {"rows": ("PRECRASH_MAX_ROWS", 2_000_000), "cases": ("PRECRASH_MAX_CASES", 100_000),
+                                      "elements": ("PRECRASH_MAX_XML_ELEMENTS", 1_000_000)}
 
 
 def limit(name: str) -> int:

@@ -21,13 +21,14 @@ import defusedxml.ElementTree as SafeTree
 
 from ..errors import InputError
 from ..files import read_bounded
+from ..limits import LIMITS, check_count, limit
 
 #: Largest XML file read [bytes].
 MAX_XML_BYTES = 64 * 1024**2
 #: Deepest nesting of elements (OpenSCENARIO needs about 15).
 MAX_DEPTH = 100
-#: Most elements in one file.
-MAX_ELEMENTS = 2_000_000
+#: Most elements in one file, by default (``PRECRASH_MAX_XML_ELEMENTS``, :mod:`precrash.limits`).
+MAX_ELEMENTS = LIMITS["elements"][1]
 #: Longest attribute value or element text [characters].
 MAX_TOKEN_CHARS = 16 * 1024**2
 
@@ -61,14 +62,15 @@ class _BoundedBuilder(TreeBuilder):
     def __init__(self, file: str):
         super().__init__()
         self.file, self.depth, self.count = file, 0, 0
+        self.most = limit("elements")
 
     def start(self, tag, attrs):
         self.depth += 1
         self.count += 1
         if self.depth > MAX_DEPTH:
             raise InputError(f"elements nest more than {MAX_DEPTH} levels deep", file=self.file)
-        if self.count > MAX_ELEMENTS:
-            raise InputError(f"more than {MAX_ELEMENTS:,} elements", file=self.file)
+        if self.count > self.most:
+            check_count("elements", self.count, "the XML file", file=self.file)
         for name, value in attrs.items():
             if len(value) > MAX_TOKEN_CHARS:
                 raise InputError(f"attribute {local(name)} of <{local(tag)}> has {len(value):,} characters (at most {MAX_TOKEN_CHARS:,})", file=self.file)
