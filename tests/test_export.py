@@ -20,6 +20,9 @@ from precrash.export import export_runs, simulated_trajectories
 from precrash.simulation import simulate_configurations
 from precrash.systems.brakes import configure
 
+#: How far a centre read back from OpenSCENARIO may be from the exported one [m]: one unit in the
+#: last place of the rear axle written (xosc_writer.reference_points; 1.4e-14 m at 100 m).
+CENTRE_ULP_M = 1e-13
 CONFIGS = [configure("none", "1R1V"), configure("aeb", "1R1V"), configure("v2x", "1R1V"), configure("two-stage", "1R1V"),
            configure("two-stage", "5R1V"), configure("aeb", "1V", friction_known=True)]
 
@@ -50,12 +53,17 @@ def _round_trip(tmp_path, n):
     for read_back in (*tables.values(), xosc):
         assert not read_back.rejected and sorted(read_back.case_ids) == sorted(ids)
         _assert_same_outcomes(reference, _outcomes(read_back))
-    # the trajectories themselves come back exactly
+    # the trajectories themselves come back exactly (the centres to a unit in the last place of
+    # the rear axle that the file holds)
     for case in original.cases[:5]:
         [back], _ = read_openscenario(tmp_path / "xosc" / "none" / f"{case.case_id}.xosc")
         for role in ("ego", "opponent"):
             for name in ("t", "x", "y", "psi", "v", "a"):
-                np.testing.assert_array_equal(getattr(getattr(back, role).trajectory, name), getattr(getattr(case, role).trajectory, name))
+                got, want = getattr(getattr(back, role).trajectory, name), getattr(getattr(case, role).trajectory, name)
+                if name in ("x", "y"):
+                    np.testing.assert_allclose(got, want, rtol=0.0, atol=CENTRE_ULP_M)
+                else:
+                    np.testing.assert_array_equal(got, want)
         assert back.mu == case.mu and [p.tolist() for p in back.obstructions] == [p.tolist() for p in case.obstructions]
 
 
@@ -80,10 +88,10 @@ def test_a_simulated_run_reads_back_to_its_trajectories(tmp_path):
     back = load_cases(str(tmp_path / "tables" / "parquet"))
     xosc = load_cases(str(tmp_path / "xosc" / "two-stage_1R1V"))
     for run in runs:
-        for other in (back.cases[back.index_of(run.case_id)], xosc.cases[xosc.index_of(run.case_id)]):
-            np.testing.assert_array_equal(other.ego.trajectory.x, run.ego.trajectory.x)
+        for other, off in ((back.cases[back.index_of(run.case_id)], 0.0), (xosc.cases[xosc.index_of(run.case_id)], CENTRE_ULP_M)):
+            np.testing.assert_allclose(other.ego.trajectory.x, run.ego.trajectory.x, rtol=0.0, atol=off)
             np.testing.assert_array_equal(other.ego.trajectory.v, run.ego.trajectory.v)
-            np.testing.assert_array_equal(other.opponent.trajectory.y, run.opponent.trajectory.y)
+            np.testing.assert_allclose(other.opponent.trajectory.y, run.opponent.trajectory.y, rtol=0.0, atol=off)
     assert len(files["xosc"]) == 6
 
 
