@@ -572,18 +572,7 @@ def read_openscenario(
     file = str(path)
     if centre not in CENTRES:
         raise InputError(f"unknown centre rule {centre!r} (known: {', '.join(CENTRES)})", file=file)
-    root = parse_xml(path)
-    check_scenario_root(root, file)
-    params = Parameters(file=file).declare(child(root, "ParameterDeclarations"))
-    catalogs = _Catalogs.load(root, path.parent, params)
-    entities = child(root, "Entities")
-    objects = children(entities, "ScenarioObject") if entities is not None else []
-    bodies = {}
-    for element in objects:
-        name = _attribute(element, "name", params)
-        body = _body(name, element, params, catalogs)
-        if body is not None:
-            bodies[name] = body
+    root, params, catalogs, bodies = _scenario(path)
     motions, friction = _motions(root, params, file)
 
     moving, obstructions = [], []
@@ -623,15 +612,7 @@ def read_openscenario(
         raise InputError(f"only {ego_name} follows a trajectory; a crash needs two moving participants", file=file)
     opponent_name = others[opponent_index(participants[ego_name], [participants[n] for n in others])]
 
-    if mu is not None:
-        mu_value, mu_source = float(mu), "argument"
-    elif "FrictionCoefficient" in bodies[ego_name].properties:
-        mu_value = _number(bodies[ego_name].properties["FrictionCoefficient"], f"FrictionCoefficient of {ego_name}", file)
-        mu_source = f"FrictionCoefficient of {ego_name}"
-    elif friction is not None:
-        mu_value, mu_source = friction, "RoadCondition frictionScaleFactor"
-    else:
-        mu_value, mu_source = DRY_ROAD_MU, "assumed dry road"
+    mu_value, mu_source = road_friction(mu, bodies[ego_name], friction, file)
     case = Case(
         case_id=case_id if case_id is not None else path.stem,
         ego=participants[ego_name],
@@ -646,13 +627,51 @@ def read_openscenario(
             "mu_source": mu_source,
             "centre_rule": centre,
             **{key: value for role, name in (("ego", ego_name), ("opponent", opponent_name))
-               for key, value in _mass_attributes(role, bodies[name]).items()},
+               for key, value in mass_attributes(role, bodies[name]).items()},
         },
     )
     return [case], []
 
 
-def _mass_attributes(role: str, body: _Body) -> dict[str, Any]:
+def _scenario(path: Path) -> tuple[Element, Parameters, _Catalogs, dict[str, _Body]]:
+    """The parsed root of a scenario file, its parameters and catalogs, and its entities by name."""
+    root = parse_xml(path)
+    check_scenario_root(root, str(path))
+    params = Parameters(file=str(path)).declare(child(root, "ParameterDeclarations"))
+    catalogs = _Catalogs.load(root, path.parent, params)
+    entities = child(root, "Entities")
+    bodies = {}
+    for element in children(entities, "ScenarioObject") if entities is not None else []:
+        name = _attribute(element, "name", params)
+        if (body := _body(name, element, params, catalogs)) is not None:
+            bodies[name] = body
+    return root, params, catalogs, bodies
+
+
+def road_friction(mu: float | None, ego: _Body, friction: float | None, file: str) -> tuple[float, str]:
+    """The road friction [-] and where it came from: ``mu``, else the ego's
+    ``FrictionCoefficient`` property, else the init ``RoadCondition``, else a dry road."""
+    if mu is not None:
+        return float(mu), "argument"
+    if "FrictionCoefficient" in ego.properties:
+        return _number(ego.properties["FrictionCoefficient"], f"FrictionCoefficient of {ego.name}", file), f"FrictionCoefficient of {ego.name}"
+    if friction is not None:
+        return friction, "RoadCondition frictionScaleFactor"
+    return DRY_ROAD_MU, "assumed dry road"
+
+
+def scenario_bodies(path: str | Path) -> tuple[dict[str, _Body], float | None]:
+    """The entities of a scenario file (kind, footprint, axles, properties, mass) by name, and
+    the init ``RoadCondition`` friction (None: none), without reading how they move."""
+    root, params, _, bodies = _scenario(Path(path))
+    actions = path_to(root, "Storyboard", "Init", "Actions")
+    friction = None
+    for scale in descendants(actions, "RoadCondition") if actions is not None else []:
+        friction = _float_attribute(scale, "frictionScaleFactor", params)
+    return bodies, friction
+
+
+def mass_attributes(role: str, body: _Body) -> dict[str, Any]:
     """``<role>_mass_kg`` and ``<role>_mass_source`` of a case's attributes (none without a mass)."""
     if not math.isfinite(body.mass_kg):
         return {}

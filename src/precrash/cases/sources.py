@@ -15,6 +15,8 @@ Recognised sources:
   file that cannot be read is listed as a rejection with its error);
 - generic trajectory tables (CSV or Parquet): their folder or its ``mapping.toml``
   (:mod:`~precrash.cases.trajectory_tables`);
+- an esmini ``--csv_logger`` file (``.csv``, :mod:`~precrash.cases.esmini`); with
+  ``via="esmini"``, an ``.xosc`` file or folder is played in esmini first and its log read;
 - Python objects: a :class:`CaseSet`, a :class:`Case` or a list of cases.
 """
 
@@ -82,6 +84,46 @@ def _openscenario_folder(path: Path, ego_participant: int | None = None) -> Load
     return cases, rejected
 
 
+def _esmini_log(path: Path, ego_participant: int | None = None) -> Loaded:
+    from .esmini import esmini_cases, is_esmini_log
+
+    if not is_esmini_log(path):
+        raise InputError(
+            "a .csv file that is not an esmini --csv_logger log: trajectory tables are read as their folder (or its mapping.toml), "
+            "PCM CSV tables as their folder",
+            file=str(path),
+        )
+    return esmini_cases(path, ego=ego_participant)
+
+
+def _via_esmini(path: Path, ego_participant: int | None, esmini: str | None) -> Loaded:
+    """An .xosc file, or each one of a folder, played in esmini (a file that fails is a rejection)."""
+    from .esmini import esmini_binary, play
+
+    esmini_binary(esmini)  # no esmini: one error, not one per file
+    if path.is_file():
+        if path.suffix.lower() != ".xosc":
+            raise InputError("--via esmini plays OpenSCENARIO files (.xosc) or a folder of them", file=str(path))
+        return play(path, esmini=esmini, ego=ego_participant)
+    files = sorted(path.glob("*.xosc"))
+    if not files:
+        raise InputError("--via esmini: the folder holds no .xosc file", file=str(path))
+    cases, rejected = [], []
+    for file in files:
+        try:
+            found, dropped = play(file, esmini=esmini, ego=ego_participant)
+        except InputError as error:
+            rejected.append(Rejection(file.stem, str(file), str(error)))
+            continue
+        cases.extend(found)
+        rejected.extend(dropped)
+    return cases, rejected
+
+
+#: How a source may be read (``via``): precrash's own readers (None), or esmini playing .xosc files.
+VIAS = ("esmini",)
+
+
 def _tables(path: Path, ego_participant: int | None = None) -> Loaded:
     from .trajectory_tables import read_trajectory_tables
 
@@ -108,16 +150,23 @@ _BY_SUFFIX: dict[str, Callable[..., Loaded]] = {
     ".xosc": _openscenario,
     ".xml": _openpass,
     ".toml": _tables,
+    ".csv": _esmini_log,
 }
 
 
-def read_source(source, *, ego_participant: int | None = None) -> Loaded:
+def read_source(source, *, ego_participant: int | None = None, via: str | None = None, esmini: str | None = None) -> Loaded:
     """Raw cases and rejections of any recognised source (see the module docstring).
 
     ``ego_participant`` picks the ego of PCM, openPASS and OpenSCENARIO sources by its
     participant (entity) number, counted from 1; by default participant 1 is the ego.
+    ``via="esmini"`` plays .xosc sources in esmini (``esmini``: its binary, default
+    ``$PRECRASH_ESMINI``).
     """
     fixed = isinstance(source, (CaseSet, Case, list, tuple)) or str(source) == "default" or str(source).startswith("ncap:")
+    if via is not None and via not in VIAS:
+        raise InputError(f"unknown way to read a source: via {via!r} (known: {', '.join(VIAS)}, or none for precrash's readers)")
+    if via is not None and fixed:
+        raise InputError(f"via {via} plays .xosc files, not {str(source)[:40]!r}")
     if fixed and ego_participant is not None:
         raise InputError(f"ego_participant applies to PCM, openPASS and .xosc sources, not to {str(source)[:40]!r}")
     if isinstance(source, CaseSet):
@@ -142,7 +191,9 @@ def read_source(source, *, ego_participant: int | None = None) -> Loaded:
         shown = text if len(text) <= 200 else text[:200] + f"... ({len(text)} characters)"
         raise InputError(f"not a usable path ({error.strerror if isinstance(error, OSError) else error})", file=shown) from None
     if not exists:
-        raise InputError("no such file or folder (a source is 'default', 'ncap:...', a case store, a PCM database, an openPASS case, an .xosc file or a folder of trajectory tables)", file=text)
+        raise InputError("no such file or folder (a source is 'default', 'ncap:...', a case store, a PCM database, an openPASS case, an .xosc file, an esmini log or a folder of trajectory tables)", file=text)
+    if via == "esmini":
+        return _via_esmini(path, ego_participant, esmini)
     if path.is_dir():
         from .trajectory_tables import is_trajectory_tables
 
@@ -182,6 +233,8 @@ def load_cases(
     strict: bool = False,
     case_ids: Iterable[str] | None = None,
     ego_participant: int | None = None,
+    via: str | None = None,
+    esmini: str | None = None,
 ) -> CaseSet:
     """Load, validate and pack cases from any source into a :class:`CaseSet`.
 
@@ -195,9 +248,13 @@ def load_cases(
         case_ids: keep only these cases (in the source's order).
         ego_participant: PCM participant (openPASS/OpenSCENARIO entity) number of the ego,
             from 1 (default 1).
+        via: ``"esmini"``: play .xosc sources in esmini and read its log (default: precrash's
+            own reader).
+        esmini: the esmini binary for ``via="esmini"`` (default: ``$PRECRASH_ESMINI``, else
+            ``esmini`` on the PATH).
     """
     started = time.perf_counter()
-    cases, rejected = read_source(source, ego_participant=ego_participant)
+    cases, rejected = read_source(source, ego_participant=ego_participant, via=via, esmini=esmini)
     log.info("read %d cases from %s in %.2f s (%d rejected by the reader)", len(cases), str(source)[:200], time.perf_counter() - started, len(rejected))
     if case_ids is not None:
         wanted = {str(c) for c in case_ids}
