@@ -64,7 +64,7 @@ def play_exports(cases, tmp_path: Path) -> list[dict]:
     tables, _ = read_source(str(tmp_path / "tables"))  # one format: written into tables/ itself
     by_id = {case.case_id: case for case in tables}
     jobs = []
-    for config, (label, frame) in zip(CONFIGS, outcomes.groupby("config", sort=False)):
+    for config, (_, frame) in zip(CONFIGS, outcomes.groupby("config", sort=False)):
         frame = frame.set_index("case_id")
         for case_id in cases.case_ids:
             jobs.append((run_label(config), str(case_id), frame.loc[case_id]))

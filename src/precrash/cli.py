@@ -76,6 +76,8 @@ NO_TTE = typer.Option(False, "--no-tte", help="the AEB does not wait for 'no tim
 PREDICTION = typer.Option(None, "--prediction", help="prediction model: cv (the paper's), ca, ctrv, route or intent (prediction.model)")
 SET = typer.Option([], "--set", help="NAME=VALUE for any setting, e.g. aeb.ttc_threshold_s=1.0 (repeatable; `precrash settings` lists them)")
 ENGINE = typer.Option("kernel", help="kernel (fast) or reference (the plain oracle)")
+VIA = typer.Option(None, "--via", help="esmini: play .xosc sources in esmini and read its log (any OpenSCENARIO it plays)")
+ESMINI = typer.Option(None, "--esmini", help="the esmini binary for --via esmini (default: $PRECRASH_ESMINI, else esmini on the PATH)")
 
 
 def configuration(system: str, sensor_set: str, v2x_ttc: float | None = None, friction_known: bool = False,
@@ -149,6 +151,8 @@ def simulate(
     engine: str = ENGINE,
     why: str | None = typer.Option(None, "--why", help="print the timeline that explains the cause of one case"),
     out: Path | None = typer.Option(None, "--out", help="outcome table, .csv or .parquet"),
+    via: str | None = VIA,
+    esmini: str | None = ESMINI,
 ) -> None:
     """Re-simulate every case of SOURCE with a braking system fitted."""
     import pandas as pd
@@ -160,7 +164,7 @@ def simulate(
         check_output_file(out, (".csv", ".parquet"))
     progress = engine_progress(engine)
     config = configuration(system, sensor_set, v2x_ttc, friction_known, no_tte, set_, prediction)
-    cases = load_cases(source, paper_filter=paper_filter, dt=config.plant.dt_s)
+    cases = load_cases(source, paper_filter=paper_filter, dt=config.plant.dt_s, via=via, esmini=esmini)
     if len(cases) == 0:
         reasons = "; ".join(f"{r.case_id}: {r.reason}" for r in cases.rejected[:5])
         raise PrecrashError(f"no usable case in {source}" + (f" ({reasons})" if reasons else ""))
@@ -220,13 +224,15 @@ def cases_convert(
     paper_filter: bool = typer.Option(False, "--paper-filter", help="keep only the paper's field of effect"),
     ego_participant: int | None = typer.Option(None, "--ego-participant", help=_EGO_HELP),
     lossless: bool = typer.Option(False, "--lossless", help="store float64 values (default: compact, 1 mm / 1 µrad resolution)"),
+    via: str | None = VIA,
+    esmini: str | None = ESMINI,
 ) -> None:
     """Read, validate and (optionally) filter the cases of SOURCE and write them to a case store."""
     from .cases.sources import load_cases
     from .cases.store import save_cases
 
     check_output_file(out, (".npz",), "case store")
-    cases = load_cases(source, paper_filter=paper_filter, ego_participant=ego_participant)
+    cases = load_cases(source, paper_filter=paper_filter, ego_participant=ego_participant, via=via, esmini=esmini)
     for rejection in cases.rejected:
         log.warning("rejected %s: %s", rejection.case_id, rejection.reason)
     if len(cases) == 0:

@@ -15,7 +15,8 @@ that move entities on a road network, along routes or by lane changes need a pla
   acceleration estimated from the positions (:mod:`~precrash.cases.kinematics`, as for
   foreign .xosc files); entities that never move are view obstructions (their box). Kinds,
   wheelbases, masses and the friction come from the scenario (the file named in the log's
-  header, or ``scenario=``; without it every moving entity is of kind ``other``). The ego is
+  header, or ``scenario=``; without it the ego is taken as a car, the others as ``other``,
+  on a dry road). The steps after the last one at which a road user moves are left out. The ego is
   the entity named ``Ego`` (else the first moving one), the opponent the only other moving
   one (else the one whose footprint touches the ego's first). esmini's first contact of the
   two is kept as the attribute ``esmini_contact_s``.
@@ -162,9 +163,9 @@ def read_esmini_log(path: str | Path) -> EsminiLog:
         return values
 
     t = numbers(time_column, "TimeStamp")
-    if (bad := np.flatnonzero(np.diff(t) <= 0.0)).size:
-        row = int(bad[0]) + 1
-        raise InputError(f"time {t[row]:g} s follows {t[row - 1]:g} s (not increasing)", file=file, column="TimeStamp", row=header_row + row + 1)
+    if (back := np.flatnonzero(np.diff(t) <= 0.0)).size:
+        step = int(back[0]) + 1
+        raise InputError(f"time {t[step]:g} s follows {t[step - 1]:g} s (not increasing)", file=file, column="TimeStamp", row=header_row + step + 1)
     entities = {}
     for number, found in sorted(columns.items()):
         missing = sorted(set(_COLUMNS.values()) - set(found))
@@ -289,7 +290,8 @@ def esmini_cases(
         shown = ", ".join(moving) or "none"
         raise InputError(f"the scenario moves {len(moving)} road user ({shown}) of {len(names)} entities; a crash needs two", file=file)
     ego_name = _choose_ego(ego, names, moving, file)
-    participants = {n: _participant(log.t, log.entities[n], bodies.get(n), window_s) for n in moving}
+    last = _last_motion(log, moving)
+    participants = {n: _participant(log.t[:last], log.entities[n], bodies.get(n), window_s, ego=n == ego_name) for n in moving}
     others = [n for n in moving if n != ego_name]
     opponent_name = others[opponent_index(participants[ego_name], [participants[n] for n in others])]
     obstructions = []
@@ -310,7 +312,7 @@ def esmini_cases(
         "opponent_entity": opponent_name,
         "mu_source": mu_source,
         "esmini_contact_s": log.first_contact_s(ego_name, opponent_name),
-        "kind_source": "scenario" if bodies else "none (kind other)",
+        "kind_source": "scenario" if bodies else "no scenario: the ego a car, the opponent other",
     }
     for role, name in (("ego", ego_name), ("opponent", opponent_name)):
         if name in bodies:
@@ -359,17 +361,29 @@ def _choose_ego(ego: int | str | None, names: list[str], moving: list[str], file
     return name
 
 
-def _participant(t: np.ndarray, entity: LoggedEntity, body, window_s: float) -> Participant:
-    x, y = entity.centres()
-    if t[-1] - t[0] > MAX_RECORDING_S:
-        keep = t - t[0] <= MAX_RECORDING_S
-        t, x, y, h = t[keep], x[keep], y[keep], entity.h[keep]
-    else:
-        h = entity.h
-    h = np.unwrap(h)
+def _last_motion(log: EsminiLog, moving: list[str]) -> int:
+    """Steps up to the last one at which a road user still moves: the steps after it, all
+    standing still (esmini holds each entity at the end of its trajectory until the scenario
+    stops), would read as a stop; at least 2, at most :data:`MAX_RECORDING_S` of them."""
+    moved = np.zeros(log.t.shape[0], dtype=bool)
+    for name in moving:
+        entity = log.entities[name]
+        moved[1:] |= (np.diff(entity.x) != 0.0) | (np.diff(entity.y) != 0.0) | (np.diff(entity.h) != 0.0)
+    last = int(np.flatnonzero(moved)[-1]) + 1 if moved.any() else log.t.shape[0]
+    longest = int(np.searchsorted(log.t, log.t[0] + MAX_RECORDING_S, side="right"))
+    return max(min(last, longest), 2)
+
+
+def _participant(t: np.ndarray, entity: LoggedEntity, body, window_s: float, *, ego: bool) -> Participant:
+    """A moving entity over the steps ``t``: the centre of its box, heading, estimated speed and
+    acceleration; its kind from the scenario (without one: the ego a car, others ``other``)."""
+    n = t.shape[0]
+    x, y = (c[:n] for c in entity.centres())
+    h = np.unwrap(entity.h[:n])
     v, a = speed_and_acceleration(t, x, y, h, window_s)
     wheelbase = body.wheelbase if body is not None else math.nan
-    return Participant(kind=_kind(body) or "other", length_m=entity.length, width_m=entity.width,
+    kind = _kind(body) if body is not None else ("car" if ego else "other")
+    return Participant(kind=kind or "other", length_m=entity.length, width_m=entity.width,
                        trajectory=Trajectory(t=t.copy(), x=x, y=y, psi=h, v=v, a=a), wheelbase_m=wheelbase)
 
 

@@ -29,15 +29,18 @@ _FINGERPRINT_ARRAYS = (
 
 @dataclass(frozen=True)
 class CaseSpec:
-    """Everything needed to load a study's case set: source, filter, case ids, grid step [s]."""
+    """Everything needed to load a study's case set: source, filter, case ids, grid step [s], and
+    how the source is read (``via``, ``esmini``: see :func:`~precrash.cases.sources.load_cases`)."""
 
     source: str
     paper_filter: bool
     case_ids: tuple[str, ...] | None
     dt_s: float
+    via: str | None = None
+    esmini: str | None = None
 
     def load(self) -> CaseSet:
-        return load_cases(self.source, paper_filter=self.paper_filter, dt=self.dt_s, case_ids=self.case_ids)
+        return load_cases(self.source, paper_filter=self.paper_filter, dt=self.dt_s, case_ids=self.case_ids, via=self.via, esmini=self.esmini)
 
 
 def fingerprint(cases: CaseSet) -> str:
@@ -104,6 +107,6 @@ def study_cases(results) -> CaseSet:
 
     source = results.study.cases
     spec = CaseSpec(source.source, source.paper_filter, tuple(source.case_ids) if source.case_ids is not None else None,
-                    plan_configurations(results.study)[0].configuration.plant.dt_s)
+                    plan_configurations(results.study)[0].configuration.plant.dt_s, source.via, source.esmini)
     expected = results.manifest.get("cases_fingerprint")
     return CASES.get(spec, expected) if expected else spec.load()

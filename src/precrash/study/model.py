@@ -10,6 +10,7 @@ A study names a case source and one or more *sweeps*; each sweep is the product 
     [cases]
     source = "default"          # any source precrash.load_cases knows; paths are relative to this file
     paper_filter = true
+    # via = "esmini"            # play an .xosc source in esmini first (esmini = "PATH" or $PRECRASH_ESMINI)
 
     [[sweep]]
     label = "aeb-ttc"
@@ -141,6 +142,10 @@ class CaseSource(_Strict):
     source: str = "default"
     paper_filter: bool = False
     case_ids: list[str] | None = None
+    #: ``"esmini"``: play the .xosc source in esmini and read its log (default: precrash's readers).
+    via: typing.Literal["esmini"] | None = None
+    #: The esmini binary for ``via = "esmini"`` (default: ``$PRECRASH_ESMINI``, else on the PATH).
+    esmini: str | None = None
 
 
 class Sweep(_Strict):
@@ -303,6 +308,9 @@ class Study(_Strict):
         cases: dict[str, Any] = {"source": self.cases.source, "paper_filter": self.cases.paper_filter}
         if self.cases.case_ids is not None:
             cases["case_ids"] = list(self.cases.case_ids)
+        for key in ("via", "esmini"):  # only when set: the hash of a study without them is unchanged
+            if getattr(self.cases, key) is not None:
+                cases[key] = getattr(self.cases, key)
         out = {"name": self.name, "description": self.description, "seed": self.seed, "cases": cases}
         if self.parameters:  # only when set, so that the hash of a study without them is unchanged
             out["parameters"] = dict(self.parameters)

@@ -100,6 +100,8 @@ def simulate_study(
         study.cases.paper_filter,
         tuple(study.cases.case_ids) if study.cases.case_ids is not None else None,
         steps.pop(),
+        study.cases.via,
+        study.cases.esmini,
     )
     # On a fresh install another core compiles the batch kernel while this one loads the cases
     # (not where the study was asked to keep to one thread).
