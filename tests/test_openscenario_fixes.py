@@ -75,7 +75,7 @@ def test_a_participant_standing_still_keeps_its_last_heading(tmp_path):
     [
         (lambda t: t.replace('<WorldPosition x="-32.0" y="0.0" h="0.0"/>', '<LanePosition roadId="1" laneId="-1" s="0"/>', 1),
          "vertex position is LanePosition; only WorldPosition is supported: positions on a road network need its OpenDRIVE road"),
-        (lambda t: t.replace('<WorldPosition x="-32.0" y="0.0" h="0.0"/>', '<RoadPosition roadId="1" s="0" t="0"/>', 1), "--csv_logger run.csv"),
+        (lambda t: t.replace('<WorldPosition x="-32.0" y="0.0" h="0.0"/>', '<RoadPosition roadId="1" s="0" t="0"/>', 1), "play the scenario in esmini and read its log: `--via esmini`"),
         (lambda t: t.split("<ParameterDeclarations>")[0] + '<ParameterValueDistribution><ScenarioFile filepath="cut-in.xosc"/>'
          '<Deterministic/></ParameterValueDistribution></OpenSCENARIO>', "an OpenSCENARIO parameter-distribution file: it describes variations of the scenario it names (cut-in.xosc)"),
         (lambda t: '<?xml version="1.0"?><commonRoad commonRoadVersion="2020a" benchmarkID="ZAM_1"><dynamicObstacle id="1"/></commonRoad>',

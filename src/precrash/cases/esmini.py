@@ -225,17 +225,19 @@ def run_esmini(scenario: str | Path, log: str | Path, *, esmini: str | Path | No
     command = [str(binary), "--headless", "--osc", str(scenario.resolve()), "--fixed_timestep", repr(STEP_S), "--csv_logger", str(log.resolve()),
                "--collision", "--disable_stdout", "--logfile_path", str(log.resolve().with_suffix(".txt")), *extra]
     started = time.monotonic()
-    try:
-        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=scenario.resolve().parent)
-    except OSError as error:
-        raise InputError(f"cannot run esmini: {error.strerror or error}", file=str(binary)) from None
-    while process.poll() is None:
-        time.sleep(0.02)
-        if time.monotonic() - started > RUN_TIMEOUT_S or _logged_time(log) > MAX_RECORDING_S:
-            process.kill()
-            process.wait()
-            break
-    stderr = process.stderr.read().decode(errors="replace") if process.stderr is not None else ""
+    with tempfile.TemporaryFile() as errors:  # a file, not a pipe: a full pipe would stall esmini
+        try:
+            process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=errors, cwd=scenario.resolve().parent)
+        except OSError as error:
+            raise InputError(f"cannot run esmini: {error.strerror or error}", file=str(binary)) from None
+        while process.poll() is None:
+            time.sleep(0.02)
+            if time.monotonic() - started > RUN_TIMEOUT_S or _logged_time(log) > MAX_RECORDING_S:
+                process.kill()
+                process.wait()
+                break
+        errors.seek(0)
+        stderr = errors.read(65536).decode(errors="replace")
     if process.returncode not in (0, -9) or not log.is_file():
         reason = _esmini_error(log.with_suffix(".txt"), stderr) or f"exit status {process.returncode}"
         raise InputError(f"esmini failed on the scenario: {reason}", file=str(scenario))

@@ -86,9 +86,7 @@ MAX_HEADING_RAD = 1e4
 #: How to turn a scenario on a road network into trajectories precrash reads.
 ROAD_NETWORK_HINT = (
     "positions on a road network need its OpenDRIVE road to become coordinates, which precrash does not evaluate; "
-    "turn the scenario into trajectories by running it, e.g. `esmini --headless --osc FILE --fixed_timestep 0.01 "
-    "--csv_logger run.csv`, and read run.csv's positions as trajectory tables (docs/data-formats.md), or export it "
-    "with WorldPositions"
+    "play the scenario in esmini and read its log: `--via esmini` (docs/data-formats.md), or export it with WorldPositions"
 )
 #: Path speed below which a participant stands still and keeps its heading [m/s].
 STANDSTILL_MPS = 0.1
