@@ -4,8 +4,8 @@ precrash reads trajectory OpenSCENARIO itself (:mod:`~precrash.cases.openscenari
 that move entities on a road network, along routes or by lane changes need a player. esmini
 (github.com/esmini/esmini, 3.x) plays them and logs every entity at every step:
 
-- :func:`run_esmini` plays a scenario headless with a fixed 10 ms step and ``--collision``
-  and returns the path of its log (an esmini the user names: ``esmini=PATH``, else the
+- :func:`run_esmini` plays a scenario headless with a fixed 10 ms step, ``--collision`` and a
+  fixed seed, and returns the path of its log (an esmini the user names: ``esmini=PATH``, else the
   environment variable ``PRECRASH_ESMINI``, else ``esmini`` on the ``PATH``);
 - :func:`read_esmini_log` reads such a log (one row per step: time, then per entity its name,
   id, bounding box ``bb_x bb_y bb_length bb_width`` relative to the reference point, world
@@ -57,6 +57,9 @@ RUN_TIMEOUT_S = 120.0
 #: on the default set), and no merging of vertices closer than 0.1 m (esmini's default
 #: ``--traj_filter 0.1`` moves slow participants by up to 10 cm).
 PLAY_OPTIONS = ("--pline_interpolation", "segment", "--traj_filter", "0")
+#: esmini's random seed: the same scenario gives the same log in every process (a study's
+#: workers each load the cases again; their fingerprints must agree).
+SEED = 0
 #: Logged displacement below which an entity stands still [m].
 STANDSTILL_M = 1e-3
 _HEADER_START = "Index [-]"
@@ -223,7 +226,7 @@ def run_esmini(scenario: str | Path, log: str | Path, *, esmini: str | Path | No
     if not scenario.is_file():
         raise InputError("no such scenario file", file=str(scenario))
     command = [str(binary), "--headless", "--osc", str(scenario.resolve()), "--fixed_timestep", repr(STEP_S), "--csv_logger", str(log.resolve()),
-               "--collision", "--disable_stdout", "--logfile_path", str(log.resolve().with_suffix(".txt")), *extra]
+               "--collision", "--seed", str(SEED), "--disable_stdout", "--logfile_path", str(log.resolve().with_suffix(".txt")), *extra]
     started = time.monotonic()
     with tempfile.TemporaryFile() as errors:  # a file, not a pipe: a full pipe would stall esmini
         try:
