@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 import precrash
 from cli_support import run_cli
-from precrash.cases.esmini import ESMINI_ENV, esmini_binary, read_esmini_log, run_esmini
+from precrash.cases.esmini import ESMINI_ENV, esmini_binary, esmini_cases, read_esmini_log, run_esmini
 from precrash.cases.sources import load_cases
 from precrash.cases.store import load_store
 from precrash.cli import app
@@ -158,3 +158,45 @@ def test_a_study_loads_its_cases_through_esmini(exported):
     _, folder = exported
     cases = CaseSpec(str(folder), False, None, 0.01, "esmini", str(ESMINI)).load()
     assert sorted(cases.case_ids) == CASES and all(c.attributes["source_format"] == "esmini" for c in cases.cases)
+
+
+def _log(rows: list[str]) -> str:
+    """A minimal esmini 3.x csv log of two entities (the columns precrash reads, in esmini's form)."""
+    per = ["Entity_Name [-]", "Entity_ID [-]", "bb_x [m]", "bb_y [m]", "bb_length [m]", "bb_width [m]", "World_Position_X [m]",
+           "World_Position_Y [m]", "World_Heading_Angle [rad]", "collision_ids"]
+    header = ", ".join(["Index [-]", "TimeStamp [s]", *(f"#{k} {name}" for k in (1, 2) for name in per)])
+    return "esmini GIT REV: N/A\nScenario File Name: gone.xosc\nNumber of Vehicles: 2\n" + header + "\n" + "\n".join(rows) + "\n"
+
+
+def _row(k: int, ego_x: str = "", collision: str = "") -> str:
+    t = 0.01 * k
+    ego = f"Ego, 0, 1.3, 0, 4.5, 1.8, {ego_x or repr(-20.0 + 10.0 * t)}, 0, 0, {collision}"
+    opp = f"Opponent, 1, 1.3, 0, 4.5, 1.8, 0, {-20.0 + 10.0 * t!r}, 1.5707963, "
+    return f"{k}, {t:.6f}, {ego}, {opp}"
+
+
+def test_a_hand_written_log_reads_without_esmini(tmp_path):
+    log = tmp_path / "run.csv"
+    log.write_text(_log([_row(k, collision="1" if k >= 150 else "") for k in range(300)]))
+    [case], _ = esmini_cases(log)
+    assert case.case_id == "gone" and case.attributes["esmini_contact_s"] == pytest.approx(1.5)
+    assert case.ego.trajectory.x[0] == pytest.approx(-20.0 + 1.3) and case.opponent.trajectory.y[0] == pytest.approx(-20.0 + 1.3)
+    assert np.allclose(case.ego.trajectory.v, 10.0)
+
+
+@pytest.mark.parametrize(
+    "rows, message",
+    [
+        ([_row(0), _row(1, ego_x="fast"), _row(2)], r"file .*run.csv, column #1 World_Position_X, row 6: 'fast' is not a number"),
+        ([_row(0), _row(1)[:-20], _row(2)], r"row 6: \d+ fields, the header has 22"),
+        ([_row(0), _row(0), _row(2)], r"column TimeStamp, row 6: time 0 s follows 0 s \(not increasing\)"),
+        ([_row(0)], "the log has 1 step; at least 2 are needed"),
+    ],
+    ids=["not-a-number", "short-row", "time-back", "one-step"],
+)
+def test_a_broken_log_is_a_one_line_error_naming_row_and_column(tmp_path, rows, message):
+    log = tmp_path / "run.csv"
+    log.write_text(_log(rows))
+    with pytest.raises(precrash.InputError, match=message) as caught:
+        read_esmini_log(log)
+    assert "\n" not in str(caught.value)
