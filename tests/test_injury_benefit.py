@@ -72,28 +72,43 @@ def test_bad_input_names_table_case_and_column():
 
 
 def test_empty_slots_give_nan_not_numbers_and_avoided_gives_zero():
-    expected = expected_casualties(participant_table(outcomes(), masses()), default_registry())
+    registry = default_registry()
+    expected = expected_casualties(participant_table(outcomes(), masses()), registry)
     crashed = ~expected["avoided"]
-    assert expected.loc[crashed, ["risk_mais2", "risk_mais3"]].isna().all().all()
     assert (expected.loc[~crashed, ["risk_mais2", "risk_mais3", "risk_killed"]] == 0).all().all()
-    # fatal: Joksch for the car occupants of car-to-car crashes, empty (NaN) for the rest
     occupant = crashed & (expected["population"] == "car_occupant")
-    joksch = default_registry().function("car_occupant/frontal/fatal")
-    assert np.allclose(expected.loc[occupant, "risk_killed"], joksch(expected.loc[occupant, "delta_v_kmh"]))
-    assert expected.loc[crashed & ~occupant, "risk_killed"].isna().all()
+    cyclist = crashed & (expected["population"] == "cyclist")
+    driver_vs_bike = crashed & (expected["population"] == "car_occupant_vs_cyclist")
+    assert occupant.any() and cyclist.any() and driver_vs_bike.any()
+    # car occupants: every severity from the function of their impact type's slot
+    for severity, name in (("MAIS2+", "mais2"), ("MAIS3+", "mais3"), ("fatal", "killed")):
+        for row in expected[occupant].itertuples():
+            function = registry.function(f"car_occupant/{row.impact}/{severity}")
+            assert getattr(row, f"risk_{name}") == pytest.approx(float(function(row.delta_v_kmh)), rel=1e-12)
+    # cyclists: fatal by the car's impact speed (Rosén and Sander), MAIS2+ and MAIS3+ empty
+    rosen = registry.function("cyclist/any/fatal")
+    assert np.allclose(expected.loc[cyclist, "risk_killed"], rosen(expected.loc[cyclist, "car_impact_speed_kmh"]))
+    assert expected.loc[cyclist, ["risk_mais2", "risk_mais3"]].isna().all().all()
+    assert expected.loc[driver_vs_bike, ["risk_mais2", "risk_mais3", "risk_killed"]].isna().all().all()
     cases = case_casualties(expected)
     assert cases.loc[cases.avoided, "mais3"].eq(0).all()
-    assert cases.loc[~cases.avoided, "mais3"].isna().all()
-    # per population: car occupants are counted even in the case whose cyclist has no function
+    # a car-bicycle crash has participants without a function: its total is unknown
     by_run = cases.set_index(["config", "case_id"])
+    assert np.isnan(by_run.loc[("none", "c2"), "mais3"]) and np.isnan(by_run.loc[("none", "c2"), "killed"])
+    # per population: each is counted where its own slots are filled
     assert by_run.loc[("none", "c2"), "killed_car_occupant"] == 0  # a car-bicycle crash has no car_occupant
-    assert np.isnan(by_run.loc[("none", "c2"), "killed_cyclist"]) and np.isnan(by_run.loc[("none", "c2"), "killed"])
+    assert by_run.loc[("none", "c2"), "killed_cyclist"] > 0 and np.isnan(by_run.loc[("none", "c2"), "mais3_cyclist"])
     assert by_run.loc[("none", "c1"), "killed_car_occupant"] == pytest.approx(
         expected[(expected.config == "none") & (expected.case_id == "c1")]["risk_killed"].sum())
     assert by_run.loc[("none", "c1"), "killed_cyclist"] == 0
-    yearly = yearly_benefit(cases, "none", n_boot=200, seed=2, measures=["killed_car_occupant", "killed_cyclist"])
+    yearly = yearly_benefit(cases, "none", n_boot=200, seed=2,
+                            measures=["killed_car_occupant", "killed_cyclist", "mais3_cyclist"])
     row = yearly.set_index("config").loc["aeb"]
-    assert np.isfinite(row["killed_car_occupant_spared"]) and np.isnan(row["killed_cyclist_spared"])
+    assert np.isfinite(row["killed_car_occupant_spared"]) and np.isnan(row["mais3_cyclist_spared"])
+    # the aeb avoids c2 (car-bicycle): the cyclist's whole baseline risk is spared, by avoiding it
+    assert row["killed_cyclist_spared"] == pytest.approx(row["killed_cyclist_without"])
+    assert row["killed_cyclist_spared_avoided"] == pytest.approx(row["killed_cyclist_without"])
+    assert row["killed_cyclist_spared_mitigated"] == 0
     assert row["avoided_per_year"] == 20.0 and row["avoided_per_year_lo"] <= 20.0 <= row["avoided_per_year_hi"]
 
 
@@ -102,7 +117,7 @@ def registry_with_test_functions():
     registry = default_registry()
     for slot in registry.slots():
         shift = {"MAIS2+": 0.0, "MAIS3+": 1.5, "fatal": 3.0}[slot.severity]
-        registry = registry.register(slot, synthetic_risk(-4.0 - shift, 0.08))
+        registry = registry.register(slot, synthetic_risk(-4.0 - shift, 0.08, id="test-only"), choose=True)
     return registry
 
 
@@ -171,3 +186,44 @@ def test_a_harder_hit_from_a_small_turn_of_the_impact_angle_alone_is_explained_b
     text = listed["explanation"].iloc[0]
     assert "impact angle -81.7400 -> -81.7800 deg" in text and f"{rel[0]:.6f} -> {rel[1]:.6f} m/s" in text
     assert not listed["explanation"].str.startswith("changed impact configuration").any()
+
+
+def test_avoided_crashes_spare_their_whole_risk_and_slower_ones_the_difference():
+    """Random runs with the project's registry: per case, an avoided crash spares its baseline
+    risk (all of it, in the avoided part), a crash that remains spares the difference of the risks
+    (in the mitigated part); per year, the parts add up, the spared never exceed the baseline,
+    and the intervals cover the estimates."""
+    rng = np.random.default_rng(29)
+    n = 300
+    ids = [f"r{i}" for i in range(n)]
+    speed = rng.uniform(3.0, 18.0, n)
+    opp = rng.uniform(0.0, 12.0, n)
+    angle = rng.uniform(-180.0, 180.0, n)
+    avoided = rng.random(n) < 0.4
+    slower = speed * rng.uniform(0.2, 1.0, n)
+    frame = pd.DataFrame({
+        "case_id": ids * 2, "config": ["none"] * n + ["sys"] * n, "avoided": np.r_[np.zeros(n, bool), avoided],
+        "ego_impact_speed_mps": np.r_[speed, np.where(avoided, 0.0, slower)],
+        "opp_impact_speed_mps": np.r_[opp, np.where(avoided, 0.0, opp)],
+        "impact_angle_deg": np.r_[angle, np.where(avoided, np.nan, angle)], "weight": np.tile(rng.uniform(1, 20, n), 2)})
+    kinds = np.where(rng.random(n) < 0.6, "car", "bicycle")
+    cases = case_casualties(expected_casualties(participant_table(frame, case_masses(ids, ["car"] * n, kinds)),
+                                                default_registry()))
+    measures = ["mais2_car_occupant", "mais3_car_occupant", "killed_car_occupant", "killed_cyclist"]
+    per_case = case_benefit(cases, "none", measures).set_index(["config", "case_id"]).loc["sys"].loc[ids]
+    for m in measures:
+        without, with_ = per_case[f"{m}_without"].to_numpy(), per_case[f"{m}_with"].to_numpy()
+        assert np.all(with_[avoided] == 0)
+        np.testing.assert_allclose(per_case[f"{m}_spared_avoided"].to_numpy()[avoided], without[avoided])
+        assert np.all(per_case[f"{m}_spared_mitigated"].to_numpy()[avoided] == 0)
+        np.testing.assert_allclose(per_case[f"{m}_spared"].to_numpy()[~avoided], (without - with_)[~avoided])
+        assert np.all(per_case[f"{m}_spared_avoided"].to_numpy()[~avoided] == 0)
+        assert np.all(per_case[f"{m}_spared"].to_numpy() <= without)
+    yearly = yearly_benefit(cases, "none", n_boot=400, seed=4, measures=measures).set_index("config").loc["sys"]
+    for m in measures:
+        assert yearly[f"{m}_spared"] == pytest.approx(yearly[f"{m}_spared_avoided"] + yearly[f"{m}_spared_mitigated"])
+        assert 0 < yearly[f"{m}_spared"] <= yearly[f"{m}_without"]
+        for part in ("with", "spared", "spared_avoided", "spared_mitigated"):
+            assert yearly[f"{m}_{part}_lo"] <= yearly[f"{m}_{part}"] <= yearly[f"{m}_{part}_hi"], (m, part)
+    # a slower ego in these random geometries mostly, not always, lowers the risk
+    assert yearly["killed_car_occupant_spared_mitigated"] > 0

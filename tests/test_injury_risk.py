@@ -1,13 +1,13 @@
-"""The risk registry: slots, the project's entries (Joksch 1993 in the car-occupant fatal slots,
-every other slot empty), registration checks, monotonicity."""
+"""The risk registry: slots, the project's entries, registration checks, monotonicity (the
+published functions themselves: tests/test_injury_functions.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from precrash.injury.published import JOKSCH_1993, default_registry
 from precrash.injury.risk import (
-    JOKSCH_1993,
     POPULATIONS,
     SEVERITIES,
     Citation,
@@ -15,7 +15,6 @@ from precrash.injury.risk import (
     PowerRisk,
     PrintedValue,
     RiskSlot,
-    default_registry,
     verify_printed_values,
 )
 
@@ -24,10 +23,10 @@ from precrash.injury.risk import (
 TEST_ONLY = Citation("test fixture", 0, "not a publication", "tests/test_injury_risk.py")
 
 
-def synthetic_risk(b0=-6.0, b1=0.1, printed=None) -> LogisticRisk:
+def synthetic_risk(b0=-6.0, b1=0.1, printed=None, id="") -> LogisticRisk:
     x50 = -b0 / b1
     return LogisticRisk(b0, b1, "delta_v_kmh", TEST_ONLY, "test only", "here",
-                        printed or (PrintedValue(x50, 0.5, "its own 50 % point"),))
+                        printed or (PrintedValue(x50, 0.5, "its own 50 % point"),), id=id)
 
 
 
@@ -81,16 +80,30 @@ def test_register_checks_the_printed_values():
     slot = RiskSlot("cyclist", "any", "MAIS3+")
     good = synthetic_risk()
     filled = registry.register(slot, good)
-    assert filled.function(slot) is good
+    assert filled.function(slot) is good and filled.label(slot) == "test fixture (0)"
     assert registry.function(slot) is None  # the original is unchanged
+    # in a filled slot a new function comes last, and serves only where chosen
+    fatal = RiskSlot("cyclist", "any", "fatal")
+    added = registry.register(fatal, synthetic_risk(), label="a user's own")
+    assert added.entry(fatal).ids == ("rosen-sander2009", "") and added.function(fatal) is registry.function(fatal)
+    with pytest.raises(ValueError, match="needs an id"):
+        registry.register(fatal, good, choose=True)
+    mine = synthetic_risk(id="mine")
+    chosen = registry.register(fatal, mine, choose=True)
+    assert chosen.function(fatal) is mine and chosen.label(fatal) == "test fixture (0)"
+    with pytest.raises(ValueError, match="already"):
+        added.register(fatal, good)
     wrong = synthetic_risk(printed=(PrintedValue(10.0, 0.5, "a value it does not reproduce"),))
     with pytest.raises(ValueError, match="does not reproduce"):
         registry.register(slot, wrong)
 
 
-def test_a_function_needs_a_printed_value_and_a_known_stimulus():
+def test_a_function_needs_a_printed_value_or_a_provenance_and_a_known_stimulus_and_unit():
     with pytest.raises(ValueError, match="printed"):
         LogisticRisk(-1.0, 0.1, "delta_v_kmh", TEST_ONLY, "d", "w", ())
+    LogisticRisk(-1.0, 0.1, "delta_v_kmh", TEST_ONLY, "d", "w", (), provenance="cross-checked in five sources")
+    with pytest.raises(ValueError, match="unit"):
+        LogisticRisk(-1.0, 0.1, "delta_v_kmh", TEST_ONLY, "d", "w", (PrintedValue(10.0, 0.5, "x"),), source_unit="ft/s")
     with pytest.raises(ValueError, match="stimulus"):
         LogisticRisk(-1.0, 0.1, "speed_mph", TEST_ONLY, "d", "w", (PrintedValue(10.0, 0.5, "x"),))
 
@@ -104,11 +117,11 @@ def test_unknown_slots_are_rejected():
         RiskSlot("cyclist", "any", "MAIS4+")
 
 
-def test_joksch_fills_the_four_car_occupant_fatal_slots_and_nothing_else():
+def test_joksch_is_the_second_function_of_the_four_car_occupant_fatal_slots_and_nowhere_else():
     registry = default_registry()
-    filled = {slot.key for slot in registry.filled()}
-    assert filled == {f"car_occupant/{i}/fatal" for i in ("frontal", "near_side", "far_side", "rear")}
-    assert all(registry.function(key) is JOKSCH_1993 for key in filled)
+    holding = {slot.key for slot in registry.slots() if "joksch1993" in registry.entry(slot).ids}
+    assert holding == {f"car_occupant/{i}/fatal" for i in ("frontal", "near_side", "far_side", "rear")}
+    assert all(registry.entry(key).ids.index("joksch1993") == 1 for key in holding)
     assert "Joksch" in JOKSCH_1993.citation.authors and JOKSCH_1993.citation.year == 1993
     assert "31.74 m/s" in JOKSCH_1993.where_read and "exponent 4" in JOKSCH_1993.where_read
 

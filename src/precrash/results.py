@@ -56,14 +56,18 @@ class StudyResults(StudyRun):
         return axis_tables(self.outcomes, self.parameters)
 
     def benefit(self, n_boot: int = 2000, seed: int = 16) -> pd.DataFrame:
-        """Per configuration, the baseline (``none``) first: the avoided share and crashes avoided
-        a year, and car-occupant deaths a year with the system and spared, with 95 % bootstrap
-        intervals (:func:`precrash.report.benefit.benefit_table`, docs/injury.md). A study without
-        a ``none`` configuration gets a ``none`` run of its cases as the baseline."""
-        from .report.benefit import benefit_runs, benefit_table
+        """One row per configuration (the baseline, ``none``, first), severity (MAIS2+, MAIS3+,
+        fatal) and population (car occupants of both cars; cyclists): the avoided share and
+        crashes avoided a year, persons a year without and with the system, spared, spared by the
+        crashes avoided and by lower impact speeds, with 95 % bootstrap intervals over cases, the
+        functions that count them and the case set (:func:`precrash.report.benefit.benefit_table`,
+        docs/injury.md). A study without a ``none`` configuration gets a ``none`` run of its cases
+        as the baseline; the study's ``injury`` choices pick the functions."""
+        from .report.benefit import benefit_runs, benefit_table, case_set_name, study_registry
 
         runs, baseline, _ = benefit_runs(self)
-        return benefit_table(runs, baseline, n_boot=n_boot, seed=seed)
+        return benefit_table(runs, baseline, n_boot=n_boot, seed=seed, case_set=case_set_name(self.study.cases.source),
+                             registry=study_registry(self))
 
     @property
     def on_default_set(self) -> bool:

@@ -11,7 +11,7 @@ settings are not repeated on every row: they are in the configurations table, jo
 ``config``.
 
 The injury columns (:data:`INJURY_COLUMNS`: masses, delta-v, PDOF, impact type, risk
-population and fatal risk per participant) are computed after the engine from the outcome
+population and the MAIS2+, MAIS3+ and fatal risk per participant) are computed after the engine from the outcome
 columns (:mod:`precrash.injury.columns`, docs/injury.md).
 
 Adding an output column: declare it here (name, dtype, unit, doc) and fill it where the row
@@ -97,7 +97,9 @@ INJURY_COLUMNS: tuple[Column, ...] = (
         Column(f"pdof_{who}_deg", "float64", "deg", f"{whom}'s principal direction of force in its own frame: 0 ahead, +90 left (NaN when avoided)"),
         Column(f"impact_{who}", IMPACT_TYPE_DTYPE, "", f"{whom}'s impact type: for a car the driver's (frontal, near_side, far_side, rear), else the sector"),
         Column(f"population_{who}", POPULATION_DTYPE, "", f"{whom}'s injury-risk population (precrash.injury.risk)"),
-        Column(f"risk_killed_{who}", "float64", "", f"{whom}: expected fatalities (one person) from the registered risk function; 0 when avoided, NaN where the slot is empty"),
+        *(Column(f"risk_{name}_{who}", "float64", "", f"{whom}: expected {what} (one person) from the risk function serving "
+                 "the slot (docs/injury.md); 0 when avoided, NaN where the slot is empty")
+          for name, what in (("mais2", "MAIS2+ injured"), ("mais3", "MAIS3+ injured"), ("killed", "fatalities"))),
     )),
 )
 OUTCOME_COLUMNS = OUTCOME_COLUMNS + INJURY_COLUMNS

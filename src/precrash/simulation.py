@@ -32,6 +32,7 @@ from .engine import kernel as K
 from .engine.layout import N_OUT, OUTPUT_INDEX, STAGE_NAMES, SUMMARY_FIELDS
 from .engine.reference import simulate_case
 from .injury.columns import case_masses_of, injury_columns
+from .injury.risk import RiskRegistry
 from .progress import progress_bar
 from .schema import conform, setting_dtype
 from .systems.brakes import Configuration, configure
@@ -89,8 +90,12 @@ def simulate_configurations(
     engine: str = "kernel",
     progress: bool | None = None,
     causes: bool = True,
+    injury: RiskRegistry | None = None,
 ) -> pd.DataFrame:
-    """Simulate every case with every configuration; one row per (configuration, case)."""
+    """Simulate every case with every configuration; one row per (configuration, case).
+
+    ``injury``: the registry whose functions give the risk columns (default: the project's,
+    :func:`precrash.injury.published.default_registry`; a study passes its choices)."""
     configs = list(configs)
     if not configs:
         raise ValueError("no configuration to simulate")
@@ -124,7 +129,7 @@ def simulate_configurations(
         columns.update((name, block[:, OUTPUT_INDEX[name]]) for name in summary_columns)
         frame = pd.DataFrame(columns)  # one construction, not a column at a time
         parts = [frame, classify_outcomes(frame, config, cases.mu)] if causes else [frame]
-        parts.append(injury_columns(frame, masses))
+        parts.append(injury_columns(frame, masses, injury))
         frames.append(pd.concat(parts, axis=1))
     outcomes = conform(pd.concat(frames, ignore_index=True))  # the schema's dtypes, once for all configurations
     attach(outcomes, configurations_table(configs), rejected_table(cases))

@@ -8,6 +8,7 @@ from .bootstrap import CaseBootstrap, percentile_interval, weighted_share, weigh
 from .changed import raised_harm_runs  # noqa: F401
 from .delta_v import PLASTIC_RESTITUTION, DeltaV, delta_v, delta_v_from_headings, impact_sector, occupant_impact  # noqa: F401
 from .masses import DEFAULT_MASS_KG, case_masses, default_mass_kg, draw_masses_kg  # noqa: F401
+from .published import FUNCTIONS, JOKSCH_1993, ROSEN_SANDER_2009, WANG, default_registry, registry_for  # noqa: F401
 from .risk import (  # noqa: F401
     Citation,
     LogisticRisk,
@@ -15,6 +16,5 @@ from .risk import (  # noqa: F401
     PrintedValue,
     RiskRegistry,
     RiskSlot,
-    default_registry,
     verify_printed_values,
 )

@@ -13,7 +13,8 @@ weight``, and per-case masses and kinds from :func:`precrash.injury.masses.case_
 - :func:`case_casualties`: expected injured (MAIS2+, MAIS3+) and killed persons per run.
 - :func:`case_benefit` and :func:`yearly_benefit`: without (the baseline configuration, e.g.
   ``none``) and with each system, per case and weighted per year, with seeded bootstrap
-  intervals over cases, also for the avoided shares.
+  intervals over cases, also for the avoided shares; the persons spared split into the part
+  of the crashes avoided and the part of the crashes mitigated (lower impact speeds).
 """
 
 from __future__ import annotations
@@ -175,7 +176,9 @@ def case_casualties(expected: pd.DataFrame) -> pd.DataFrame:
 
 
 def case_benefit(cases: pd.DataFrame, baseline_config, measures=None) -> pd.DataFrame:
-    """Per case and configuration: expected persons without (baseline) and with the system.
+    """Per case and configuration: expected persons without (baseline) and with the system,
+    spared, and the spared split into ``_spared_avoided`` (the case's whole baseline risk where
+    the system avoids the crash) and ``_spared_mitigated`` (the rest).
 
     ``measures``: the casualty columns to compare (default ``mais2, mais3, killed``).
     """
@@ -185,9 +188,12 @@ def case_benefit(cases: pd.DataFrame, baseline_config, measures=None) -> pd.Data
     names = list(measures) if measures is not None else [SEVERITY_COLUMN[s] for s in SEVERITIES]
     b = base.set_index("case_id")[names + ["avoided"]].add_suffix("_without")
     out = cases.join(b, on="case_id")
+    newly_avoided = out["avoided"].to_numpy(bool) & ~out["avoided_without"].to_numpy(bool)
     for n in names:
         out[f"{n}_with"] = out.pop(n)
         out[f"{n}_spared"] = out[f"{n}_without"] - out[f"{n}_with"]
+        out[f"{n}_spared_avoided"] = np.where(newly_avoided, out[f"{n}_without"], 0.0)
+        out[f"{n}_spared_mitigated"] = out[f"{n}_spared"] - out[f"{n}_spared_avoided"]
     return out
 
 
@@ -201,6 +207,11 @@ def yearly_benefit(cases: pd.DataFrame, baseline_config, n_boot: int = DEFAULT_N
     Every configuration must hold exactly the baseline's cases. ``measures``: the casualty
     columns (default ``mais2, mais3, killed``; e.g. ``killed_car_occupant``). Besides the
     avoided share, ``avoided_per_year`` is the weighted number of crashes avoided a year.
+
+    ``<measure>_spared`` splits into ``_spared_avoided`` (the whole baseline risk of the cases
+    the system avoids and the baseline does not) and ``_spared_mitigated`` (the rest: the
+    crashes that still happen, at a lower -- or, rarely, higher -- impact speed); each part has
+    its interval from the same resamples.
     """
     names = list(measures) if measures is not None else [SEVERITY_COLUMN[s] for s in SEVERITIES]
     base = cases[cases["config"] == baseline_config].set_index("case_id")
@@ -208,6 +219,7 @@ def yearly_benefit(cases: pd.DataFrame, baseline_config, n_boot: int = DEFAULT_N
         raise InputError(f"no runs of the baseline configuration {baseline_config!r}", table="outcomes", column="config")
     order = base.index.to_numpy()
     weights = base["weight"].to_numpy(float)
+    base_avoided = base["avoided"].to_numpy(bool)
     boot = CaseBootstrap.create(len(order), n_boot, seed)
     weight_totals = boot.totals(weights)  # the avoided shares' denominators, shared by every configuration
     # per-case weighted vectors, bootstrapped in one product
@@ -228,20 +240,28 @@ def yearly_benefit(cases: pd.DataFrame, baseline_config, n_boot: int = DEFAULT_N
         row["avoided_per_year"] = float(weights[avoided].sum())
         columns.append(np.where(avoided, weights, 0.0))
         targets.append((len(rows), "avoided_per_year"))
+        # a crash the system avoids spares its whole baseline risk; the rest of what is spared
+        # comes from the crashes it does not avoid (lower impact speeds, or higher ones)
+        newly_avoided = avoided & ~base_avoided
         for n in names:
             without = weights * base[n].to_numpy(float)
             with_ = weights * g[n].to_numpy(float)
+            spared = without - with_
+            by_avoiding = np.where(newly_avoided, without, 0.0)
+            parts = {"with": with_, "spared": spared, "spared_avoided": by_avoiding, "spared_mitigated": spared - by_avoiding}
             row[f"{n}_without"] = float(without.sum())
-            row[f"{n}_with"] = float(with_.sum())
-            row[f"{n}_spared"] = float((without - with_).sum())
-            columns += [with_, without - with_]
-            targets += [(len(rows), f"{n}_with"), (len(rows), f"{n}_spared")]
+            for part, values in parts.items():
+                row[f"{n}_{part}"] = float(values.sum())
+                columns.append(values)
+                targets.append((len(rows), f"{n}_{part}"))
         rows.append(row)
     samples = boot.counts @ np.column_stack(columns)  # (n_boot, number of statistics)
     for j, (i, name) in enumerate(targets):
         rows[i][f"{name}_lo"], rows[i][f"{name}_hi"] = percentile_interval(samples[:, j], level)
     columns_out = ["config", "n_cases", "weight_total", "avoided_share", "avoided_share_lo", "avoided_share_hi",
                    "avoided_per_year", "avoided_per_year_lo", "avoided_per_year_hi"]
-    columns_out += [f"{n}_{k}" for n in names for k in ("without", "with", "with_lo", "with_hi", "spared",
-                                                        "spared_lo", "spared_hi")]
+    columns_out += [f"{n}_{k}" for n in names for k in ("without", "with", "with_lo", "with_hi", "spared", "spared_lo",
+                                                        "spared_hi", "spared_avoided", "spared_avoided_lo",
+                                                        "spared_avoided_hi", "spared_mitigated", "spared_mitigated_lo",
+                                                        "spared_mitigated_hi")]
     return pd.DataFrame(rows)[columns_out]

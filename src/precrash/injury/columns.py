@@ -1,12 +1,12 @@
-"""The injury columns of the outcome table: masses, delta-v, impact type and fatal risk per run.
+"""The injury columns of the outcome table: masses, delta-v, impact type and the risk of each severity per run.
 
 One post-processing step after the engine (it reads only outcome columns and the case set):
 :func:`case_masses_of` takes each case's masses from its attributes (``ego_mass_kg``,
 ``opponent_mass_kg``, which the openPASS and trajectory-table readers fill) or the documented
 default of its kind (:mod:`precrash.injury.masses`), and :func:`injury_columns` computes, per
 run, the columns :data:`precrash.schema.INJURY_COLUMNS` declares: both participants' delta-v
-(plastic impact, docs/injury.md), PDOF, impact type, risk population and the fatal risk from the
-project's registry (NaN where the slot is empty). A kind without a default mass (motorcycle,
+(plastic impact, docs/injury.md), PDOF, impact type, risk population and the MAIS2+, MAIS3+ and fatal risk
+from a registry (the project's, or a study's choice in it; NaN where the slot is empty). A kind without a default mass (motorcycle,
 truck, other) and no mass given leaves that run's delta-v and risk NaN rather than failing the
 simulation.
 """
@@ -21,7 +21,8 @@ import pandas as pd
 from ..schema import IMPACT_TYPE_DTYPE, INJURY_COLUMNS, POPULATION_DTYPE
 from .delta_v import PLASTIC_RESTITUTION, delta_v
 from .masses import DEFAULT_MASS_KG
-from .risk import POPULATIONS, RiskFunction, RiskRegistry, RiskSlot, default_registry
+from .published import default_registry
+from .risk import POPULATIONS, RiskFunction, RiskRegistry, RiskSlot
 
 #: Impact types in the columns ``impact_ego`` / ``impact_opp``: the driver's view for a car
 #: (frontal, near_side, far_side, rear), the body's sector for any other kind (frontal, left,
@@ -80,7 +81,7 @@ _KIND_CODES = {"car": 0, "bicycle": 1}
 #: Sector codes from the PDOF (:func:`precrash.injury.delta_v.impact_sector`): frontal, left, right, rear.
 _FRONTAL, _LEFT, _RIGHT, _REAR = 0, 1, 2, 3
 #: Severities with a risk column (``risk_<name>_ego``, ``risk_<name>_opp``) in the outcome table.
-RISK_COLUMN_SEVERITIES = (("fatal", "killed"),)
+RISK_COLUMN_SEVERITIES = (("MAIS2+", "mais2"), ("MAIS3+", "mais3"), ("fatal", "killed"))
 
 
 class _PerCase:
@@ -234,18 +235,20 @@ def injury_columns(outcomes: pd.DataFrame, masses: pd.DataFrame, registry: RiskR
 
 
 def run_casualties(outcomes: pd.DataFrame) -> pd.DataFrame:
-    """Expected fatalities per run from the injury columns, one measure per population:
-    ``killed_<population>`` (:data:`POPULATION_NAMES`) sums ``risk_killed_ego`` and
-    ``risk_killed_opp`` over the participants of that population; 0 in a run without one,
-    NaN where one of them has an empty slot. Columns ``config, case_id, avoided, weight`` and
-    the measures, in the input's row order (the input of
-    :func:`precrash.injury.benefit.yearly_benefit`)."""
+    """Expected persons per run from the injury columns, one measure per severity and population:
+    ``<severity>_<population>`` (``mais2``, ``mais3``, ``killed``; :data:`POPULATION_NAMES`, e.g.
+    ``mais3_car_occupant``) sums ``risk_<severity>_ego`` and ``risk_<severity>_opp`` over the
+    participants of that population; 0 in a run without one, NaN where one of them has an empty
+    slot. Columns ``config, case_id, avoided, weight`` and the measures, in the input's row order
+    (the input of :func:`precrash.injury.benefit.yearly_benefit`)."""
     out = outcomes[["config", "case_id", "avoided", "weight"]].copy()
     out["case_id"] = out["case_id"].astype(str)
-    for population in POPULATION_NAMES:
-        total = np.zeros(len(outcomes))
-        for who in ("ego", "opp"):
-            member = (outcomes[f"population_{who}"].astype(object) == population).to_numpy()
-            total = total + np.where(member, outcomes[f"risk_killed_{who}"].to_numpy(float), 0.0)
-        out[f"killed_{population}"] = total
+    members = {who: outcomes[f"population_{who}"].astype(object).to_numpy() for who in ("ego", "opp")}
+    for _, name in RISK_COLUMN_SEVERITIES:
+        for population in POPULATION_NAMES:
+            total = np.zeros(len(outcomes))
+            for who in ("ego", "opp"):
+                member = members[who] == population
+                total = total + np.where(member, outcomes[f"risk_{name}_{who}"].to_numpy(float), 0.0)
+            out[f"{name}_{population}"] = total
     return out.reset_index(drop=True)

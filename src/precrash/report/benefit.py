@@ -1,18 +1,20 @@
 """The report's benefit section: persons spared per year by configuration, with intervals.
 
 From the outcome table's injury columns (:mod:`precrash.injury.columns`) and the case weights
-(crashes per year in the population they stand for), :func:`benefit_table` gives, per
-configuration, the avoided share and the crashes avoided a year, and the expected car-occupant
-deaths a year with and without the system and spared, each with a 95 % interval from one seeded
-bootstrap over cases (:func:`precrash.injury.benefit.yearly_benefit`). The baseline is the run
-without a system (``none``): the study's own ``none`` configuration, or, when the study has none,
-a ``none`` run of the same case set made here (it takes well under a second).
+(crashes per year in the population they stand for), :func:`benefit_table` gives one row per
+configuration, severity (MAIS2+, MAIS3+, fatal) and population (car occupants of both cars in
+car-to-car crashes; cyclists): the avoided share and the crashes avoided a year, the expected
+persons a year without and with the system, the persons spared and its two parts -- by the
+crashes avoided and by the lower impact speeds of the crashes that remain --, each with a 95 %
+interval from one seeded bootstrap over cases (:func:`precrash.injury.benefit.yearly_benefit`),
+the functions that count them and the case set. The baseline is the run without a system
+(``none``): the study's own ``none`` configuration, or, when the study has none, a ``none`` run
+of the same case set made here (it takes about a second).
 
-Only populations with a registered risk function are counted: car occupants in car-to-car
-crashes (fatal, Joksch 1993). Every other slot is empty (docs/injury.md) and the section says so.
-
-:func:`write_benefit` writes ``benefit/benefit.csv`` (every number), ``benefit/benefit.md``,
-two figures (``benefit-per-year``, ``risk-curves``; PNG and SVG) and the section's HTML
+:func:`write_benefit` writes ``benefit/benefit.csv`` and ``benefit/benefit.parquet`` (every
+number), ``benefit/benefit.md`` (a table per severity), a figure per severity
+(``benefit-mais2``, ``benefit-mais3``, ``benefit-fatal``) and the registered curves over the
+simulated stimuli (``risk-curves``; PNG and SVG), and the section's HTML
 (``benefit/section.html``), which :func:`benefit_section` reads back for the report. The report
 writer makes the numbers with :func:`submit_benefit`, which hands the figures to its drawing pool,
 and writes the files with :func:`finish_benefit`.
@@ -21,6 +23,7 @@ and writes the files with :func:`finish_benefit`.
 from __future__ import annotations
 
 import html
+import io
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -31,33 +34,52 @@ from ..figure_files import figure_formats_bytes, new_figure
 from ..files import write_atomic
 from ..injury.benefit import yearly_benefit
 from ..injury.bootstrap import DEFAULT_N_BOOT, DEFAULT_SEED
-from ..injury.columns import POPULATION_NAMES, case_masses_of, injury_columns, run_casualties
-from ..injury.risk import SEVERITIES, default_registry
-from ..schema import INJURY_COLUMNS
+from ..injury.columns import RISK_COLUMN_SEVERITIES, case_masses_of, injury_columns, run_casualties
+from ..injury.published import registry_for
+from ..injury.risk import POPULATIONS, RiskRegistry, RiskSlot
+from ..schema import INJURY_COLUMNS, write_parquet
 from ..study.casespec import study_cases
 from .figures import save_figures
 
 if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn (figure_files.new_figure)
-    from matplotlib.artist import Artist
     from matplotlib.figure import Figure
 
 SECTION_ID = "benefit"
 SECTION_TITLE = "Benefit in persons per year"
 SECTION_FILE = "section.html"
-#: The measure the table counts: the only population with a registered function.
-MEASURE = "killed_car_occupant"
+#: The populations the section counts, and how it names them.
+COUNTED = {"car_occupant": "car occupants (both cars, car-to-car crashes)", "cyclist": "cyclists"}
+#: Severity -> (measure prefix of :func:`run_casualties`, how the section names the persons).
+SEVERITY_NAMES = {"MAIS2+": "MAIS2+ injured", "MAIS3+": "MAIS3+ injured", "fatal": "deaths"}
+#: The severity's figure (file name without extension).
+SEVERITY_FIGURE = {"MAIS2+": "benefit-mais2", "MAIS3+": "benefit-mais3", "fatal": "benefit-fatal"}
+#: The name of the synthetic default set next to every person count.
+DEFAULT_SET = "synthetic default set (not GIDAS)"
 #: The configuration id given to a ``none`` run made for this section.
 MADE_BASELINE = -1
 _FIGURE_CONFIGS = (("aeb", None), ("v2x", 2.0), ("two-stage", 2.0))
+#: The persons columns of the table (each but ``persons_without`` with ``_lo`` and ``_hi``).
+PERSONS = ("persons_with", "spared", "spared_avoided", "spared_mitigated")
+
+
+def case_set_name(source: str) -> str:
+    """How tables and figures name the case set: the synthetic default set is never shown as GIDAS."""
+    return DEFAULT_SET if str(source) == "default" else f"case source {source}"
+
+
+def study_registry(results) -> RiskRegistry:
+    """The project's registry with the study's choices (``injury`` of the study file)."""
+    return registry_for(dict(results.study.injury))
 
 
 def benefit_runs(results) -> tuple[pd.DataFrame, int, str]:
     """(runs with injury columns and labels, the baseline's config id, how the baseline was made)."""
     outcomes = results.outcomes
+    registry = study_registry(results)
     cases = None
-    if not all(c.name in outcomes.columns for c in INJURY_COLUMNS):
+    if not all(c.name in outcomes.columns for c in INJURY_COLUMNS):  # parts written before a column was added
         cases = study_cases(results)
-        extra = injury_columns(outcomes, case_masses_of(cases))
+        extra = injury_columns(outcomes, case_masses_of(cases), registry)
         outcomes = pd.concat([outcomes.drop(columns=[c for c in extra.columns if c in outcomes.columns]), extra], axis=1)
     none = outcomes.loc[outcomes["system"].astype(str) == "none", "config"]
     if len(none):
@@ -68,7 +90,7 @@ def benefit_runs(results) -> tuple[pd.DataFrame, int, str]:
 
     cases = cases if cases is not None else study_cases(results)
     config = configure("none", "1R1V", settings=results.study.parameters)
-    made = simulate_configurations(cases, [config], progress=False, causes=False)
+    made = simulate_configurations(cases, [config], progress=False, causes=False, injury=registry)
     made["config"] = MADE_BASELINE
     made["label"] = "none (no system)"
     made = made[[c for c in made.columns if c in outcomes.columns]]
@@ -76,17 +98,49 @@ def benefit_runs(results) -> tuple[pd.DataFrame, int, str]:
     return runs, MADE_BASELINE, "a run without a system (none) of the same cases, made for this section"
 
 
-def benefit_table(runs: pd.DataFrame, baseline: int, n_boot: int = DEFAULT_N_BOOT, seed: int = DEFAULT_SEED) -> pd.DataFrame:
-    """One row per configuration (the baseline first): label, system, the avoided share and
-    crashes avoided a year, and car-occupant deaths a year with / spared, with 95 % intervals."""
-    casualties = run_casualties(runs)
-    measures = [f"killed_{p}" for p in POPULATION_NAMES]
-    yearly = yearly_benefit(casualties, baseline, n_boot=n_boot, seed=seed, measures=measures)
+def functions_text(registry: RiskRegistry, population: str, severity: str) -> str:
+    """Which functions count a population at a severity, by the labels they carry in their slots."""
+    by_label: dict[str, list[str]] = {}
+    for impact in POPULATIONS[population]:
+        label = registry.label(RiskSlot(population, impact, severity)) or "no function registered"
+        by_label.setdefault(label, []).append(impact.replace("_", " "))
+    if len(by_label) == 1:
+        return next(iter(by_label))
+    return "; ".join(f"{' and '.join(impacts)} impacts: {label}" for label, impacts in by_label.items())
+
+
+def benefit_table(runs: pd.DataFrame, baseline: int, n_boot: int = DEFAULT_N_BOOT, seed: int = DEFAULT_SEED, *,
+                  case_set: str = DEFAULT_SET, registry: RiskRegistry | None = None) -> pd.DataFrame:
+    """One row per configuration (the baseline first), severity and counted population: label,
+    system, the avoided share and crashes avoided a year, persons a year without / with the
+    system, spared, spared by the crashes avoided and by the lower impact speeds, with 95 %
+    intervals; ``functions`` names the risk functions and ``case_set`` the case set."""
+    registry = registry if registry is not None else registry_for()
+    measures = [f"{name}_{p}" for _, name in RISK_COLUMN_SEVERITIES for p in COUNTED]
+    yearly = yearly_benefit(run_casualties(runs), baseline, n_boot=n_boot, seed=seed, measures=measures)
     labels = runs.drop_duplicates("config").set_index("config")
-    yearly.insert(1, "label", labels.loc[yearly["config"], "label"].to_numpy())
-    yearly.insert(2, "system", labels.loc[yearly["config"], "system"].astype(str).to_numpy())
     order = [baseline] + sorted(c for c in yearly["config"] if c != baseline)
-    return yearly.set_index("config").loc[order].reset_index()
+    yearly = yearly.set_index("config").loc[order].reset_index()
+    common = ["config", "n_cases", "weight_total", "avoided_share", "avoided_share_lo", "avoided_share_hi",
+              "avoided_per_year", "avoided_per_year_lo", "avoided_per_year_hi"]
+    parts = []
+    for severity, name in RISK_COLUMN_SEVERITIES:
+        for population in COUNTED:
+            measure = f"{name}_{population}"
+            part = yearly[common].copy()
+            part.insert(1, "label", labels.loc[part["config"], "label"].to_numpy())
+            part.insert(2, "system", labels.loc[part["config"], "system"].astype(str).to_numpy())
+            part.insert(3, "severity", severity)
+            part.insert(4, "population", population)
+            part["persons_without"] = yearly[f"{measure}_without"]
+            for column in PERSONS:
+                source = f"{measure}_{column.removeprefix('persons_')}"
+                for suffix in ("", "_lo", "_hi"):
+                    part[column + suffix] = yearly[source + suffix]
+            part["functions"] = functions_text(registry, population, severity)
+            part["case_set"] = case_set
+            parts.append(part)
+    return pd.concat(parts, ignore_index=True)
 
 
 def _interval(value: float, lo: float, hi: float, digits: int) -> str:
@@ -97,24 +151,30 @@ def _interval(value: float, lo: float, hi: float, digits: int) -> str:
     return f"{value:,.{digits}f} ({lo:,.{digits}f}–{hi:,.{digits}f})"
 
 
-def display_table(table: pd.DataFrame, baseline: int) -> pd.DataFrame:
-    """The table as the report shows it (text cells with intervals)."""
-    base = float(table.loc[table["config"] == baseline, f"{MEASURE}_without"].iloc[0])
-    rows = []
-    for r in table.itertuples(index=False):
-        d = r._asdict()
-        is_base = r.config == baseline
-        rows.append({
-            "#": "baseline" if is_base else str(r.config),
-            "Configuration": r.label,
-            "Avoided % (95 %)": _interval(100 * r.avoided_share, 100 * r.avoided_share_lo, 100 * r.avoided_share_hi, 1),
-            "Crashes avoided / year (95 %)": _interval(r.avoided_per_year, r.avoided_per_year_lo, r.avoided_per_year_hi, 0),
-            "Car-occupant deaths / year (95 %)": _interval(d[f"{MEASURE}_with"], d[f"{MEASURE}_with_lo"], d[f"{MEASURE}_with_hi"], 1),
-            "Deaths spared / year (95 %)": "–" if is_base else _interval(
-                d[f"{MEASURE}_spared"], d[f"{MEASURE}_spared_lo"], d[f"{MEASURE}_spared_hi"], 1),
-            "Spared % of baseline": "–" if is_base or base <= 0 else f"{100 * d[f'{MEASURE}_spared'] / base:.1f}",
-        })
-    return pd.DataFrame(rows)
+def display_table(table: pd.DataFrame, baseline: int, severity: str) -> pd.DataFrame:
+    """The table of one severity as the report shows it: one row per configuration, text cells
+    with intervals; every persons column names the case set."""
+    rows = table[table["severity"] == severity]
+    case_set = str(rows["case_set"].iloc[0])
+    persons = SEVERITY_NAMES[severity]
+    out: dict[str, list[str]] = {}
+    for config, group in rows.groupby("config", sort=False):
+        by = group.set_index("population")
+        first = group.iloc[0]
+        is_base = config == baseline
+        out.setdefault("#", []).append("baseline" if is_base else str(config))
+        out.setdefault("Configuration", []).append(str(first["label"]))
+        out.setdefault("Avoided % (95 %)", []).append(
+            _interval(100 * first["avoided_share"], 100 * first["avoided_share_lo"], 100 * first["avoided_share_hi"], 1))
+        for population, name in (("car_occupant", "Car occupants"), ("cyclist", "Cyclists")):
+            r = by.loc[population]
+            head = f"{name}, {persons} / year, {case_set}"
+            out.setdefault(f"{head} (95 %)", []).append(_interval(r["persons_with"], r["persons_with_lo"], r["persons_with_hi"], 1))
+            for column, what in (("spared", "spared"), ("spared_avoided", "spared by avoided crashes"),
+                                 ("spared_mitigated", "spared by lower impact speeds")):
+                cell = "–" if is_base else _interval(r[column], r[f"{column}_lo"], r[f"{column}_hi"], 1)
+                out.setdefault(f"{name}: {what} / year (95 %)", []).append(cell)
+    return pd.DataFrame(out)
 
 
 def _markdown(frame: pd.DataFrame) -> str:
@@ -122,44 +182,55 @@ def _markdown(frame: pd.DataFrame) -> str:
     return head + "".join("| " + " | ".join(str(v) for v in row) + " |\n" for row in frame.itertuples(index=False))
 
 
-def _figure_rows(table: pd.DataFrame, baseline: int) -> pd.DataFrame:
-    return table[table["config"] != baseline].reset_index(drop=True)
-
-
-def benefit_figure(table: pd.DataFrame, baseline: int) -> Figure:
-    """Deaths spared a year and the avoided share per configuration, with 95 % intervals."""
-    rows = _figure_rows(table, baseline)
-    figure = new_figure(figsize=(10.0, 0.32 * len(rows) + 1.6))
-    left, right = figure.subplots(1, 2, sharey=True)
-    y = np.arange(len(rows))[::-1]
-    for axes, value, unit, colour in ((left, MEASURE + "_spared", 1.0, "#1f4e79"), (right, "avoided_share", 100.0, "#c05a00")):
-        centre = rows[value].to_numpy(float) * unit
-        lo = rows[f"{value}_lo"].to_numpy(float) * unit
-        hi = rows[f"{value}_hi"].to_numpy(float) * unit
-        axes.errorbar(centre, y, xerr=[centre - lo, hi - centre], fmt="o", color=colour, ecolor=colour, capsize=3, ms=4)
-        axes.grid(axis="x", alpha=0.3)
-        axes.set_xlim(left=0.0)
-    base = float(table.loc[table["config"] == baseline, f"{MEASURE}_without"].iloc[0])
-    left.axvline(base, color="#777", linestyle="--", linewidth=1.0)
-    left.text(base, y[0] + 0.6, f" all {base:.0f} a year\n without a system", fontsize=7, va="bottom", ha="right", color="#555")
-    left.set_ylim(-0.8, len(rows) + 0.6)
-    left.set_yticks(y, rows["label"].tolist(), fontsize=7)
-    left.set_xlabel("car-occupant deaths spared per year (Joksch 1993)")
-    right.set_xlabel("crashes avoided [%, weighted]")
-    left.set_title("persons spared per year, 95 % bootstrap interval", fontsize=9, y=1.0)
-    right.set_title("avoided share, 95 % bootstrap interval", fontsize=9, y=1.0)
+def severity_figure(table: pd.DataFrame, baseline: int, severity: str) -> Figure:
+    """Persons of one severity spared a year per configuration, split into the part of the
+    crashes avoided and the part of the lower impact speeds, with the 95 % interval of the whole,
+    for car occupants and cyclists."""
+    rows = table[(table["severity"] == severity) & (table["config"] != baseline)]
+    configs = list(dict.fromkeys(rows["config"]))
+    case_set = str(table["case_set"].iloc[0])
+    figure = new_figure(figsize=(10.0, 0.32 * len(configs) + 1.9))
+    panels = figure.subplots(1, len(COUNTED), sharey=True)
+    y = np.arange(len(configs))[::-1]
+    for axes, population in zip(panels, COUNTED):
+        part = rows[rows["population"] == population].set_index("config").loc[configs]
+        base = table[(table["severity"] == severity) & (table["population"] == population) & (table["config"] == baseline)]
+        axes.set_title(f"{COUNTED[population]}\n{part['functions'].iloc[0] if len(part) else ''}", fontsize=7, y=1.0)
+        spared = part["spared"].to_numpy(float)
+        if not np.isfinite(spared).any():
+            axes.text(0.5, 0.5, "no function registered\n(docs/injury.md)", transform=axes.transAxes, ha="center",
+                      va="center", fontsize=8)
+            axes.set_xticks([])
+        else:
+            avoided = part["spared_avoided"].to_numpy(float)
+            mitigated = part["spared_mitigated"].to_numpy(float)
+            axes.barh(y, avoided, height=0.6, color="#1f4e79", label="by the crashes avoided")
+            axes.barh(y, mitigated, left=avoided, height=0.6, color="#8fb3d9",
+                      label="by lower impact speeds")
+            lo, hi = part["spared_lo"].to_numpy(float), part["spared_hi"].to_numpy(float)
+            axes.errorbar(spared, y, xerr=[spared - lo, hi - spared], fmt="o", color="#222", ms=3, capsize=3,
+                          label="spared, 95 % bootstrap interval")
+            total = float(base["persons_without"].iloc[0]) if len(base) else float("nan")
+            if np.isfinite(total):
+                axes.axvline(total, color="#777", linestyle="--", linewidth=1.0)
+                axes.text(total, y[0] + 0.6, f" {total:,.1f} a year\n without a system", fontsize=7, va="bottom",
+                          ha="right", color="#555")
+            axes.set_xlim(left=min(0.0, float(np.nanmin(lo))))
+            axes.grid(axis="x", alpha=0.3)
+            axes.legend(fontsize=6, loc="lower right", frameon=False)
+        axes.set_xlabel(f"{SEVERITY_NAMES[severity]} spared per year ({case_set})", fontsize=7)
+        axes.set_ylim(-0.8, len(configs) + 0.6)
+    panels[0].set_yticks(y, rows.drop_duplicates("config").set_index("config").loc[configs, "label"].tolist(), fontsize=7)
     figure.tight_layout()
     return figure
 
 
-def risk_curve_figure(runs: pd.DataFrame, baseline: int) -> Figure:
-    """The registered risk curve with the simulated delta-v of car occupants drawn over it
-    (without a system and with the paper's figure configurations), and the cyclists' delta-v
-    (no registered function)."""
-    registry = default_registry()
-    figure = new_figure(figsize=(10.0, 4.6))
+def risk_curve_figure(runs: pd.DataFrame, baseline: int, registry: RiskRegistry) -> Figure:
+    """The functions serving the slots, with the simulated stimuli drawn under them: the car
+    occupants' delta-v (car-to-car crashes) and the car's impact speed in the cyclists' crashes,
+    without a system and with the paper's figure configurations (weighted histograms)."""
+    figure = new_figure(figsize=(10.0, 4.8))
     occupants, cyclists = figure.subplots(1, 2)
-    handles: dict[str, Artist] = {}
     groups = [("none", runs[runs["config"] == baseline])]
     for system, ttc in _FIGURE_CONFIGS:
         chosen = runs[(runs["system"].astype(str) == system) & (runs["config"] != baseline)]
@@ -171,60 +242,74 @@ def risk_curve_figure(runs: pd.DataFrame, baseline: int) -> Figure:
             config = chosen["config"].iloc[0]
             groups.append((str(chosen["label"].iloc[0]), chosen[chosen["config"] == config]))
     bins = np.linspace(0.0, 120.0, 41)
-    for axes, population, title in ((occupants, "car_occupant", "car occupants, car-to-car crashes"),
-                                    (cyclists, "cyclist", "cyclists (struck by a car)")):
+    x = np.linspace(0.0, 120.0, 241)
+    colours = {"MAIS2+": "#2a7f62", "MAIS3+": "#c05a00", "fatal": "#b00000"}
+    for axes, population, stimulus, title in (
+            (occupants, "car_occupant", "delta-v [km/h]", "car occupants, car-to-car crashes"),
+            (cyclists, "cyclist", "car impact speed [km/h]", "cyclists (struck by a car)")):
         density = axes.twinx()
         for index, ((label, rows), style) in enumerate(zip(groups, ("-", "--", ":", "-."))):
             values, weights = [], []
-            for who in ("ego", "opp"):
+            for who, other in (("ego", "opp"), ("opp", "ego")):
                 member = (rows[f"population_{who}"].astype(object) == population) & ~rows["avoided"]
-                values.append(3.6 * rows.loc[member, f"delta_v_{who}_mps"].to_numpy(float))
+                if population == "car_occupant":
+                    values.append(3.6 * rows.loc[member, f"delta_v_{who}_mps"].to_numpy(float))
+                else:  # the car is the other participant
+                    values.append(3.6 * rows.loc[member, f"{other}_impact_speed_mps"].to_numpy(float))
                 weights.append(rows.loc[member, "weight"].to_numpy(float))
             v, w = np.concatenate(values), np.concatenate(weights)
             if len(v):
-                patches = density.hist(v, bins=bins, weights=w, histtype="step", linestyle=style, linewidth=1.2,
-                                       color=f"C{index}")[2]
-                handles.setdefault(label, patches[0])
+                density.hist(v, bins=bins, weights=w, histtype="step", linestyle=style, linewidth=1.0,
+                             color=f"C{index}", label=label)
         density.set_ylabel("persons in crashes per year (weighted), per 3 km/h", fontsize=7)
-        function = registry.function(f"{population}/{'frontal' if population == 'car_occupant' else 'any'}/fatal")
-        x = np.linspace(0.0, 120.0, 241)
-        if function is not None:
-            handles["fatal risk of a car occupant, Joksch 1993: (Δv / 114 km/h)^4"] = axes.plot(
-                x, function(x), color="#b00000", linewidth=2.0)[0]
-        else:
+        density.legend(fontsize=6, loc="center right", frameon=False)
+        drawn = 0
+        for severity, colour in colours.items():
+            seen: set[str] = set()
+            for impact, style in zip(POPULATIONS[population], ("-", "--", "--", ":")):
+                slot = RiskSlot(population, impact, severity)
+                function, label = registry.function(slot), registry.label(slot)
+                if function is None or label in seen:
+                    continue
+                seen.add(label)
+                axes.plot(x, function(x), color=colour, linestyle=style, linewidth=1.6, label=f"{severity}: {label}")
+                drawn += 1
+        if not drawn:
             axes.text(0.97, 0.93, "no registered risk function\n(docs/injury.md)", transform=axes.transAxes,
                       fontsize=8, ha="right", va="top")
+        else:
+            axes.legend(fontsize=6, loc="upper left", frameon=False)
         axes.set_ylim(0.0, 1.0)
         axes.set_xlim(0.0, 120.0)
-        axes.set_xlabel("delta-v [km/h]")
+        axes.set_xlabel(stimulus)
         axes.set_ylabel("risk")
         axes.set_title(title, fontsize=9, y=1.0)  # y given: not re-placed at each draw (no tick labels on top)
-    figure.legend(list(handles.values()), list(handles), loc="lower center", ncol=2, fontsize=7, frameon=False)
-    figure.tight_layout(rect=(0.0, 0.16, 1.0, 1.0))
+    figure.tight_layout()
     return figure
 
 
 def _case_set_notice(results) -> str:
     source = results.study.cases.source
     if source == "default":
-        return ("Case set: the synthetic default set of precrash (source <code>default</code>). It is <b>not GIDAS</b> "
-                "and not any real crash sample: its expansion weights stand for about 9,600 injury crashes a year in "
-                "Germany as the paper describes them, so the persons per year below show how the method works, not "
-                "Germany's real benefit.")
+        return ("Case set: the <b>synthetic default set</b> of precrash (source <code>default</code>). It is <b>not "
+                "GIDAS</b> and not any real crash sample: its expansion weights stand for about 9,600 injury crashes "
+                "a year in Germany as the paper describes them, so every person count below shows how the method "
+                "works, not Germany's real benefit.")
     return (f"Case set: source <code>{html.escape(str(source))}</code>; persons per year are the case weights (crashes "
             "a year in the population they stand for) times the expected casualties.")
 
 
-def _slots_note() -> str:
-    registry = default_registry()
-    filled = [slot.key for slot in registry.filled()]
-    empty_severities = [s for s in SEVERITIES if not any(slot.severity == s for slot in registry.filled())]
-    counted = ("deaths of car occupants in car-to-car crashes (Joksch 1993, one curve for every impact direction; "
-               "the driver of each car)" if all(k.startswith("car_occupant/") and k.endswith("/fatal") for k in filled)
-               else "the filled slots " + ", ".join(filled))
-    return (f"Counted: {counted}. Not counted, because no published function with readable coefficients was found: "
-            f"{' and '.join(empty_severities)} of anyone, cyclist deaths, and the driver of a car struck by a bicycle "
-            "(docs/injury.md lists what was found).")
+def functions_note(registry: RiskRegistry) -> str:
+    """What serves each counted population and severity, with the provenance the report must state."""
+    parts = []
+    for population, name in COUNTED.items():
+        for severity in SEVERITY_NAMES:
+            parts.append(f"{name}, {severity}: {functions_text(registry, population, severity)}")
+    sources = sorted({f"{f.citation.authors.split(',')[0]} ({f.citation.year})" for f in
+                      (registry.function(s) for s in registry.filled()) if f is not None})
+    return ("Risk functions: " + "; ".join(parts) + ". Coefficients as quoted by public implementations of "
+            + ", ".join(sources) + " (none read in the source's own tables; docs/injury.md). Not counted: the driver "
+            "of a car in a crash with a bicycle (no function). One person per car (the driver) and per bicycle.")
 
 
 def masses_note(runs: pd.DataFrame, baseline: int, source: str) -> str:
@@ -239,14 +324,17 @@ def masses_note(runs: pd.DataFrame, baseline: int, source: str) -> str:
             "of their kind for a missing one (docs/injury.md).")
 
 
-#: The section's figures: file name -> the function that draws it from (the table or the runs, the baseline).
-FIGURES = {"benefit-per-year": benefit_figure, "risk-curves": risk_curve_figure}
+def render_benefit_figure(name: str, data: pd.DataFrame, baseline: int, registry: RiskRegistry) -> dict[str, bytes]:
+    """One of the section's figures drawn from ``data`` (the table for a severity's figure, the
+    runs for ``risk-curves``): its PNG and SVG bytes (a drawing job, :mod:`precrash.report.drawing`)."""
+    if name == "risk-curves":
+        return figure_formats_bytes(risk_curve_figure(data, baseline, registry), name)
+    severity = next(s for s, figure in SEVERITY_FIGURE.items() if figure == name)
+    return figure_formats_bytes(severity_figure(data, baseline, severity), name)
 
 
-def render_benefit_figure(name: str, data: pd.DataFrame, baseline: int) -> dict[str, bytes]:
-    """One of :data:`FIGURES` drawn from ``data`` (the table for ``benefit-per-year``, the runs for
-    ``risk-curves``): its PNG and SVG bytes (a drawing job, :mod:`precrash.report.drawing`)."""
-    return figure_formats_bytes(FIGURES[name](data, baseline), name)
+#: The section's figures.
+FIGURES = (*SEVERITY_FIGURE.values(), "risk-curves")
 
 
 class PendingBenefit:
@@ -254,15 +342,19 @@ class PendingBenefit:
 
     def __init__(self, results, drawer, n_boot: int, seed: int):
         self.runs, self.baseline, self.how = benefit_runs(results)
-        self.table = benefit_table(self.runs, self.baseline, n_boot=n_boot, seed=seed)
-        self.n_boot, self.seed = n_boot, seed
+        self.registry = study_registry(results)
         self.source = str(results.study.cases.source)
+        self.table = benefit_table(self.runs, self.baseline, n_boot=n_boot, seed=seed,
+                                   case_set=case_set_name(self.source), registry=self.registry)
+        self.n_boot, self.seed = n_boot, seed
         self.notice = _case_set_notice(results)
         # the risk curves read only these columns: the rest of the runs need not go to the drawing process
-        columns = [c for c in self.runs.columns if c in ("config", "system", "label", "sensor_set", "pb.ttc_threshold_s", "avoided", "weight")
+        columns = [c for c in self.runs.columns if c in ("config", "system", "label", "sensor_set", "pb.ttc_threshold_s",
+                                                         "avoided", "weight", "ego_impact_speed_mps", "opp_impact_speed_mps")
                    or c.startswith(("population_", "delta_v_"))]
-        data = {"benefit-per-year": self.table, "risk-curves": self.runs[columns]}
-        self.figures = {name: drawer.submit(render_benefit_figure, name, data[name], self.baseline) for name in FIGURES}
+        self.figures = {name: drawer.submit(render_benefit_figure, name,
+                                            self.runs[columns] if name == "risk-curves" else self.table,
+                                            self.baseline, self.registry) for name in FIGURES}
 
 
 def submit_benefit(results, drawer, *, n_boot: int = DEFAULT_N_BOOT, seed: int = DEFAULT_SEED) -> PendingBenefit:
@@ -282,35 +374,54 @@ def write_benefit(results, folder: str | Path, *, n_boot: int = DEFAULT_N_BOOT, 
 
 def finish_benefit(pending: PendingBenefit, folder: str | Path) -> Path:
     """Write the files of :func:`submit_benefit` into ``folder`` as its figures come; returns the section file."""
+    from .html import figure_html, frame_html
+
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     runs, baseline, how, table = pending.runs, pending.baseline, pending.how, pending.table
     n_boot, seed = pending.n_boot, pending.seed
-    shown = display_table(table, baseline)
     write_atomic(folder / "benefit.csv", table.to_csv(index=False).encode("utf-8"))
-    write_atomic(folder / "benefit.md", _markdown(shown).encode("utf-8"))
-    from .html import figure_html, frame_html
-
+    write_atomic(folder / "benefit.parquet", _parquet_bytes(table))
+    shown = {severity: display_table(table, baseline, severity) for severity in SEVERITY_NAMES}
+    case_set = str(table["case_set"].iloc[0])
+    markdown = "".join(f"## {SEVERITY_NAMES[s]} per year ({case_set})\n\n{_markdown(frame)}\n" for s, frame in shown.items())
+    write_atomic(folder / "benefit.md", markdown.encode("utf-8"))
     pngs = {name: paths[0] for name, paths in save_figures(pending.figures, folder).items()}
-    base = table.iloc[0]
+    base = table[table["config"] == baseline].set_index(["severity", "population"])
+    counts = ", ".join(f"{base.loc[(s, 'car_occupant'), 'persons_without']:,.1f} car occupants {SEVERITY_NAMES[s]}"
+                       for s in SEVERITY_NAMES)
+    cyclists = base.loc[("fatal", "cyclist"), "persons_without"]
     body = (
         f"<div class='notice'>{pending.notice}</div>"
-        f"<p class='note'>Baseline: {html.escape(how)}: {base[f'{MEASURE}_with']:,.1f} expected car-occupant deaths "
-        f"a year in {base['weight_total']:,.0f} crashes a year. {html.escape(_slots_note())} "
-        f"{html.escape(masses_note(runs, baseline, pending.source))} Intervals: 95 % "
-        f"percentile intervals of {n_boot:,} seeded bootstrap resamples of the cases (seed {seed}), paired across "
-        "configurations; they cover the sampling of cases, not the risk function or the model.</p>"
-        + frame_html(shown)
-        + figure_html(pngs["benefit-per-year"], "benefit-per-year",
-                      "Car-occupant deaths spared per year and the avoided share, per configuration, with 95 % bootstrap intervals.")
-        + figure_html(pngs["risk-curves"], "risk-curves",
-                      "Left: the registered fatal risk of a car occupant by delta-v, with the simulated delta-v of the car "
-                      "occupants in car-to-car crashes drawn over it (weighted histograms, without a system and with the "
-                      "paper's figure configurations). Right: the cyclists' delta-v; no function is registered for them.")
+        f"<p class='note'>Baseline: {html.escape(how)}: {html.escape(counts)} and {cyclists:,.1f} cyclist deaths a year "
+        f"in {base['weight_total'].iloc[0]:,.0f} crashes a year ({html.escape(case_set)}). "
+        f"{html.escape(functions_note(pending.registry))} {html.escape(masses_note(runs, baseline, pending.source))} "
+        "Spared persons are split into the part of the crashes the system avoids (their whole risk without it) and the "
+        "part of the crashes that still happen at a lower impact speed (which can be negative where a slower ego is met "
+        f"harder). Intervals: 95 % percentile intervals of {n_boot:,} seeded bootstrap resamples of the cases (seed "
+        f"{seed}), paired across configurations; they cover the sampling of cases, not the risk functions or the "
+        "model.</p>"
     )
+    for severity, frame in shown.items():
+        name = SEVERITY_FIGURE[severity]
+        body += (f"<h3>{html.escape(SEVERITY_NAMES[severity])} per year ({html.escape(case_set)})</h3>" + frame_html(frame)
+                 + figure_html(pngs[name], name, f"{SEVERITY_NAMES[severity]} spared per year on the {case_set}, per "
+                               "configuration: by the crashes avoided and by lower impact speeds, with the 95 % "
+                               "bootstrap interval of the whole."))
+    body += figure_html(pngs["risk-curves"], "risk-curves",
+                        "The functions serving each slot (left: car occupants by delta-v; right: cyclists by the car's "
+                        "impact speed), with the simulated stimuli drawn under them (weighted histograms, without a "
+                        f"system and with the paper's figure configurations; {case_set}).")
     path = folder / SECTION_FILE
     write_atomic(path, body.encode("utf-8"))
     return path
+
+
+def _parquet_bytes(table: pd.DataFrame) -> bytes:
+    """The benefit table as Parquet (:func:`precrash.schema.write_parquet`)."""
+    buffer = io.BytesIO()
+    write_parquet(table, buffer)
+    return buffer.getvalue()
 
 
 def benefit_section(folder: str | Path):

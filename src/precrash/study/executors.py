@@ -23,6 +23,7 @@ Executors yield ``(chunk, rows)`` as chunks finish:
 
 from __future__ import annotations
 
+import functools
 import os
 import threading
 from collections.abc import Iterator, Sequence
@@ -37,6 +38,8 @@ import pandas as pd
 
 from ..cases.caseset import CaseSet
 from ..errors import ConfigurationError, PrecrashError
+from ..injury.published import registry_for
+from ..injury.risk import RiskRegistry
 from ..parallel import die_with_parent, process_context
 from ..simulation import simulate_configurations
 from ..systems.brakes import Configuration
@@ -88,11 +91,19 @@ def plan_chunks(n_cases: int, n_configs: int, chunk_size: int = DEFAULT_CHUNK_SI
 
 @dataclass(frozen=True)
 class Job:
-    """What a worker needs besides the chunk: the case set and the configurations."""
+    """What a worker needs besides the chunk: the case set, the configurations and the study's
+    choice of injury risk functions (slot key, function id; docs/injury.md)."""
 
     cases: CaseSpec
     fingerprint: str
     configurations: tuple[Configuration, ...]
+    injury: tuple[tuple[str, str], ...] = ()
+
+
+@functools.lru_cache(maxsize=8)
+def _registry(injury: tuple[tuple[str, str], ...]) -> RiskRegistry | None:
+    """The injury registry of a study's choices (None: the project's registry as it is)."""
+    return registry_for(dict(injury)) if injury else None
 
 
 def compute_block(job: Job, configs: Sequence[int], case_start: int, case_stop: int) -> pd.DataFrame:
@@ -102,7 +113,7 @@ def compute_block(job: Job, configs: Sequence[int], case_start: int, case_stop: 
     cases = CASES.block(job.cases, job.fingerprint, case_start, case_stop)
     chosen = [job.configurations[c] for c in configs]
     with _ENGINE_LOCK:
-        frame = simulate_configurations(cases, chosen, progress=False)
+        frame = simulate_configurations(cases, chosen, progress=False, injury=_registry(job.injury))
     frame["config"] = np.asarray(configs, dtype=np.int64)[frame["config"].to_numpy()]  # the study's index
     frame.insert(frame.columns.get_loc("config") + 1, "case_index",
                  np.tile(np.arange(case_start, case_stop, dtype=np.int64), len(chosen)))

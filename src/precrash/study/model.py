@@ -21,6 +21,9 @@ A study names a case source and one or more *sweeps*; each sweep is the product 
     onboard.delay_s = 0.25
     plant.friction_known = false            # true, false, or [false, true]
 
+    [injury]                                # optional: which risk function serves a slot (docs/injury.md)
+    "car_occupant/frontal/fatal" = "joksch1993"
+
 The sweep keys ``v2x_ttc_s``, ``friction_known`` and ``tte`` are the convenience spellings of
 ``pb.ttc_threshold_s``, ``plant.friction_known`` and ``aeb.use_tte`` (as in
 :func:`precrash.simulate`); the resolved study lists them under ``parameters``. A key that is not
@@ -45,6 +48,8 @@ from typing import Any, Union
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import ConfigurationError, InputError
+from ..injury.published import registry_for
+from ..injury.risk import RiskSlot
 from ..systems import parameters as settings
 from ..systems.brakes import system_name
 from ..systems.sensors import sensor_set_name
@@ -248,6 +253,40 @@ def _unique(values: list[str], key: str) -> list[str]:
     return values
 
 
+def _injury_choices(value: Any) -> dict[str, str]:
+    """A study's ``injury`` table as {slot key: function id}, checked against the project's
+    registry. A slot is written ``"car_occupant/frontal/fatal" = "joksch1993"`` or nested
+    (``injury.car_occupant.frontal.fatal = "joksch1993"``; severity ``mais2``, ``mais3``, ``fatal``)."""
+    if not isinstance(value, dict):
+        raise ValueError('injury must be a table of "population/impact/severity" = "function id"')
+    flat: dict[str, Any] = {}
+    stack = [((), value)]
+    while stack:
+        prefix, table = stack.pop()
+        for key, inner in table.items():
+            path = (*prefix, *str(key).split("/"))
+            if isinstance(inner, dict):
+                stack.append((path, inner))
+            else:
+                flat["/".join(path)] = inner
+    choices: dict[str, str] = {}
+    for key, function_id in flat.items():
+        if not isinstance(function_id, str):
+            raise ValueError(f"injury.{key} names a function by its id (a string), not {function_id!r}")
+        try:
+            slot = RiskSlot.parse(key)
+        except ValueError as error:
+            raise ValueError(f"injury.{key}: {error}") from None
+        if slot.key in choices:
+            raise ValueError(f"injury: the slot {slot.key} is chosen twice")
+        choices[slot.key] = function_id
+    try:
+        registry_for(choices)
+    except ValueError as error:
+        raise ValueError(f"injury.{error}") from None
+    return dict(sorted(choices.items()))
+
+
 def _sweep_size(sweep: Sweep) -> int:
     """An upper bound of a sweep's configurations (the product of its axes)."""
     size = len(sweep.systems) * len(sweep.sensor_sets)
@@ -266,12 +305,21 @@ class Study(_Strict):
     #: Model parameters of every configuration of every sweep (scalars; a sweep's own
     #: parameters override them). They do not appear in the configurations' labels.
     parameters: dict[str, Any] = Field(default_factory=dict)
+    #: Which registered injury risk function serves a slot, where the registry holds more than
+    #: one (slot key ``population/impact/severity`` -> function id, docs/injury.md); the slots
+    #: not named keep the registry's order. The same for every configuration.
+    injury: dict[str, str] = Field(default_factory=dict)
     sweep: list[Sweep] = Field(min_length=1)
 
     @field_validator("parameters", mode="before")
     @classmethod
     def _base_parameters(cls, value: Any) -> Any:
         return _settings_table(value, single=True)
+
+    @field_validator("injury", mode="before")
+    @classmethod
+    def _injury(cls, value: Any) -> Any:
+        return _injury_choices(value)
 
     @model_validator(mode="after")
     def _labels(self) -> Study:
@@ -306,6 +354,8 @@ class Study(_Strict):
         out = {"name": self.name, "description": self.description, "seed": self.seed, "cases": cases}
         if self.parameters:  # only when set, so that the hash of a study without them is unchanged
             out["parameters"] = dict(self.parameters)
+        if self.injury:  # likewise: the risk columns of the runs depend on it
+            out["injury"] = dict(self.injury)
         return {**out, "sweep": sweeps}
 
     def to_toml(self) -> str:

@@ -160,7 +160,7 @@ def simulate_study(
     simulating = time.perf_counter()
     runs_done = sum(c.n_runs for c in chunks if c.index in done)
     description = f"{len(cases)} cases x {len(planned)} configurations"
-    job = Job(spec, cases_fingerprint, tuple(p.configuration for p in planned))
+    job = Job(spec, cases_fingerprint, tuple(p.configuration for p in planned), tuple(study.injury.items()))
     if compiling is not None and todo:
         compiling.finish(cases)
     elif compiling is not None:
