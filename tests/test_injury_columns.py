@@ -1,4 +1,4 @@
-"""The injury columns of the outcome table: masses, delta-v, impact type and fatal risk per run."""
+"""The injury columns of the outcome table: masses, delta-v, impact type and the risk of each severity per run."""
 
 from __future__ import annotations
 
@@ -54,17 +54,26 @@ def test_delta_v_columns_conserve_momentum_and_are_zero_when_avoided(outcomes):
 
 def test_risk_columns_come_from_the_registry_and_are_nan_where_the_slot_is_empty(outcomes, default_cases):
     subset, none, _ = outcomes
-    joksch = default_registry().function("car_occupant/frontal/fatal")
+    registry = default_registry()
     car_car = none["population_opp"].astype(str) == "car_occupant"
     crashed = ~none["avoided"]
     assert car_car.any() and (~car_car).any()
     for who in ("ego", "opp"):
         rows = none[car_car & crashed]
-        np.testing.assert_allclose(rows[f"risk_killed_{who}"], joksch(3.6 * rows[f"delta_v_{who}_mps"]), rtol=1e-12)
+        impacts = rows[f"impact_{who}"].astype(str)
+        assert set(impacts) <= {"frontal", "near_side", "far_side", "rear"}
+        for severity, name in (("MAIS2+", "mais2"), ("MAIS3+", "mais3"), ("fatal", "killed")):
+            for impact in set(impacts):
+                at = rows[impacts == impact]
+                function = registry.function(f"car_occupant/{impact}/{severity}")
+                np.testing.assert_allclose(at[f"risk_{name}_{who}"], function(3.6 * at[f"delta_v_{who}_mps"]), rtol=1e-12)
     bike = none[~car_car & crashed]
     assert (bike["population_ego"].astype(str) == "car_occupant_vs_cyclist").all()
     assert (bike["population_opp"].astype(str) == "cyclist").all()
-    assert bike[["risk_killed_ego", "risk_killed_opp"]].isna().all().all()  # no function for either
+    # no function for the driver hitting a bicycle, nor for the cyclist's MAIS2+ and MAIS3+
+    assert bike[["risk_mais2_ego", "risk_mais3_ego", "risk_killed_ego", "risk_mais2_opp", "risk_mais3_opp"]].isna().all().all()
+    rosen = registry.function("cyclist/any/fatal")  # by the car's (the ego's) impact speed
+    np.testing.assert_allclose(bike["risk_killed_opp"], rosen(3.6 * bike["ego_impact_speed_mps"]), rtol=1e-12)
     kinds = case_masses_of(subset).set_index("case_id")["opp_kind"]
     assert (kinds.loc[none.loc[car_car, "case_id"]] == "car").all()
     assert (kinds.loc[none.loc[~car_car, "case_id"]] == "bicycle").all()
@@ -122,12 +131,14 @@ def test_run_casualties_count_each_population_and_keep_unknowns_unknown(outcomes
     _, none, _ = outcomes
     table = run_casualties(none)
     car_car = (none["population_opp"].astype(str) == "car_occupant").to_numpy()
-    expected = (none["risk_killed_ego"] + none["risk_killed_opp"]).to_numpy()
-    np.testing.assert_allclose(table.loc[car_car, "killed_car_occupant"], expected[car_car])
-    assert (table.loc[~car_car, "killed_car_occupant"] == 0).all()
     crashed_bike = ~car_car & ~none["avoided"].to_numpy()
-    assert table.loc[crashed_bike, "killed_cyclist"].isna().all()
-    assert (table.loc[car_car, "killed_cyclist"] == 0).all()
+    for name in ("mais2", "mais3", "killed"):
+        expected = (none[f"risk_{name}_ego"] + none[f"risk_{name}_opp"]).to_numpy()
+        np.testing.assert_allclose(table.loc[car_car, f"{name}_car_occupant"], expected[car_car])
+        assert (table.loc[~car_car, f"{name}_car_occupant"] == 0).all()
+        assert (table.loc[car_car, f"{name}_cyclist"] == 0).all()
+    np.testing.assert_allclose(table.loc[crashed_bike, "killed_cyclist"], none.loc[crashed_bike, "risk_killed_opp"])
+    assert table.loc[crashed_bike, ["mais2_cyclist", "mais3_cyclist", "killed_car_occupant_vs_cyclist"]].isna().all().all()
 
 
 def test_the_cli_writes_the_injury_columns(capsys, tmp_path):

@@ -50,22 +50,29 @@ def test_momentum_is_conserved_on_every_crash_run_of_the_default_set(runs):
 
 def test_a_run_with_none_gives_the_baseline_injury_counts(runs):
     out, _ = runs
-    yearly = yearly_benefit(run_casualties(out), "none", n_boot=300, seed=3,
-                            measures=["killed_car_occupant", "killed_cyclist"]).set_index("config")
+    measures = [f"{n}_{p}" for n in ("mais2", "mais3", "killed") for p in ("car_occupant", "cyclist")]
+    yearly = yearly_benefit(run_casualties(out), "none", n_boot=300, seed=3, measures=measures).set_index("config")
     none = out[out["config"] == "none"]
     car_car = none["population_opp"].astype(str) == "car_occupant"
-    baseline = float((none.loc[car_car, "weight"] * (none.loc[car_car, "risk_killed_ego"]
-                                                    + none.loc[car_car, "risk_killed_opp"])).sum())
-    assert baseline > 0
-    row = yearly.loc["none"]
-    assert row["killed_car_occupant_without"] == pytest.approx(baseline)
-    assert row["killed_car_occupant_with"] == pytest.approx(baseline)
-    assert row["killed_car_occupant_spared"] == 0 and row["avoided_share"] == 0
-    # every system spares some, less than all; the unknown stays unknown
+    for name in ("mais2", "mais3", "killed"):
+        m = f"{name}_car_occupant"
+        baseline = float((none.loc[car_car, "weight"] * (none.loc[car_car, f"risk_{name}_ego"]
+                                                        + none.loc[car_car, f"risk_{name}_opp"])).sum())
+        assert baseline > 0
+        row = yearly.loc["none"]
+        assert row[f"{m}_without"] == pytest.approx(baseline) and row[f"{m}_with"] == pytest.approx(baseline)
+        assert row[f"{m}_spared"] == 0 and row["avoided_share"] == 0
+        # every system spares some, less than all, with intervals around it
+        for system in ("aeb", "v2x", "two-stage"):
+            r = yearly.loc[system]
+            assert 0 < r[f"{m}_spared"] < baseline
+            assert 0 < r[f"{m}_spared_lo"] <= r[f"{m}_spared"] <= r[f"{m}_spared_hi"] <= baseline
+            assert r[f"{m}_spared_avoided"] + r[f"{m}_spared_mitigated"] == pytest.approx(r[f"{m}_spared"])
+            assert r[f"{m}_spared_avoided_lo"] <= r[f"{m}_spared_avoided"] <= r[f"{m}_spared_avoided_hi"]
     for system in ("aeb", "v2x", "two-stage"):
-        assert 0 < yearly.loc[system, "killed_car_occupant_spared"] < baseline
-        assert yearly.loc[system, "killed_car_occupant_spared_lo"] > 0
-        assert np.isnan(yearly.loc[system, "killed_cyclist_spared"])
+        r = yearly.loc[system]
+        assert 0 < r["killed_cyclist_spared"] <= r["killed_cyclist_without"]
+        assert np.isnan(r["mais3_cyclist_spared"])  # no function: not a number
 
 
 def test_few_runs_got_harder_and_each_is_explained(runs):
@@ -76,8 +83,11 @@ def test_few_runs_got_harder_and_each_is_explained(runs):
     n_runs = listed[["case_id", "config"]].drop_duplicates().shape[0]
     assert n_runs <= 0.02 * crash_runs, (n_runs, crash_runs)
     assert not listed["explanation"].str.startswith("changed impact configuration (no single").any()
-    # a raised risk comes with a raised delta-v (the registered function rises with delta-v)
-    assert not (listed["raised"] == "risk").any()
+    # a raised risk without a raised delta-v comes with another impact type (another slot's function:
+    # e.g. far side -> frontal, the frontal MAIS2+ curve lies above the all-modes one), and says so
+    risk_only = listed[listed["raised"] == "risk"]
+    assert (risk_only["impact_base"] != risk_only["impact_system"]).all()
+    assert risk_only["explanation"].str.contains("impact type").all()
     # the long table's delta-v is the outcome table's
     wide = out.set_index(["config", "case_id"])
     ego = parts[parts["participant"] == "ego"].set_index(["config", "case_id"])
