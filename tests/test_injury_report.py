@@ -8,8 +8,9 @@ import pytest
 
 import precrash
 from precrash.report.benefit import (
+    DEFAULT_SET,
+    FIGURES,
     MADE_BASELINE,
-    MEASURE,
     benefit_runs,
     benefit_table,
     display_table,
@@ -36,6 +37,10 @@ def without_none():
     return precrash.run_study(study(["aeb", "two-stage"]), workers=1, progress=False, report=False)
 
 
+def _row(table, system, severity="fatal", population="car_occupant"):
+    return table[(table["system"] == system) & (table["severity"] == severity) & (table["population"] == population)].iloc[0]
+
+
 def test_the_baseline_is_the_none_run_whether_the_study_has_one_or_not(with_none, without_none):
     runs, baseline, how = benefit_runs(with_none)
     assert "study's configuration" in how
@@ -45,48 +50,69 @@ def test_the_baseline_is_the_none_run_whether_the_study_has_one_or_not(with_none
     a = benefit_table(runs, baseline, n_boot=300, seed=5)
     b = benefit_table(made_runs, made, n_boot=300, seed=5)
     # the same cases without a system: the same baseline counts
-    assert a.iloc[0][f"{MEASURE}_with"] == pytest.approx(b.iloc[0][f"{MEASURE}_with"], rel=1e-12)
-    assert a.iloc[0][f"{MEASURE}_spared"] == 0 and a.iloc[0]["avoided_share"] == 0
+    for severity in ("MAIS2+", "MAIS3+", "fatal"):
+        assert _row(a, "none", severity)["persons_with"] == pytest.approx(_row(b, "none", severity)["persons_with"], rel=1e-12)
+    assert _row(a, "none")["spared"] == 0 and _row(a, "none")["avoided_share"] == 0
     # the AEB rows agree too (the same runs, the same seeded resamples)
-    row_a = a[a["system"] == "aeb"].iloc[0]
-    row_b = b[b["system"] == "aeb"].iloc[0]
-    for column in (f"{MEASURE}_spared", f"{MEASURE}_spared_lo", "avoided_share_hi"):
-        assert row_a[column] == pytest.approx(row_b[column], rel=1e-12), column
+    for column in ("spared", "spared_lo", "spared_avoided_hi", "avoided_share_hi"):
+        assert _row(a, "aeb")[column] == pytest.approx(_row(b, "aeb")[column], rel=1e-12), column
 
 
 def test_the_table_counts_persons_a_year_with_intervals(with_none):
     runs, baseline, _ = benefit_runs(with_none)
     table = benefit_table(runs, baseline, n_boot=400, seed=7)
-    assert table.iloc[0]["config"] == baseline and len(table) == 3
+    assert len(table) == 3 * 3 * 2 and table.iloc[0]["config"] == baseline
+    assert (table["case_set"] == DEFAULT_SET).all()
     weights = runs[runs["config"] == baseline]["weight"].to_numpy()
-    assert table.iloc[0]["weight_total"] == pytest.approx(weights.sum())
-    for row in table.iloc[1:].itertuples(index=False):
-        d = row._asdict()
-        assert d[f"{MEASURE}_spared"] == pytest.approx(d[f"{MEASURE}_without"] - d[f"{MEASURE}_with"])
-        assert d[f"{MEASURE}_spared_lo"] <= d[f"{MEASURE}_spared"] <= d[f"{MEASURE}_spared_hi"]
+    assert table["weight_total"].to_numpy() == pytest.approx(weights.sum())
+    for d in table[table["config"] != baseline].to_dict("records"):
         assert d["avoided_share_lo"] <= d["avoided_share"] <= d["avoided_share_hi"]
         assert d["avoided_per_year"] == pytest.approx(d["avoided_share"] * d["weight_total"])
-    shown = display_table(table, baseline)
-    assert shown.iloc[0]["#"] == "baseline" and shown.iloc[0]["Deaths spared / year (95 %)"] == "–"
-    assert "(" in shown.iloc[1]["Deaths spared / year (95 %)"]
+        if d["population"] == "cyclist" and d["severity"] != "fatal":
+            assert np.isnan(d["spared"]) and d["functions"] == "no function registered"
+            continue
+        assert d["spared"] == pytest.approx(d["persons_without"] - d["persons_with"])
+        assert d["spared"] == pytest.approx(d["spared_avoided"] + d["spared_mitigated"])
+        assert d["spared"] <= d["persons_without"]
+        for column in ("persons_with", "spared", "spared_avoided", "spared_mitigated"):
+            assert d[f"{column}_lo"] <= d[column] <= d[f"{column}_hi"], column
+    assert "all crash modes (no side curve registered)" in _row(table, "aeb")["functions"]
+    assert "conservative stand-in" in _row(table, "aeb", population="cyclist")["functions"]
+    for severity in ("MAIS2+", "MAIS3+", "fatal"):
+        shown = display_table(table, baseline, severity)
+        assert shown.iloc[0]["#"] == "baseline" and len(shown) == 3
+        spared = "Car occupants: spared / year (95 %)"
+        assert shown.iloc[0][spared] == "–" and "(" in shown.iloc[1][spared]
+        assert any(DEFAULT_SET in c for c in shown.columns)
     # the 2-stage cascade spares at least the AEB's share here (it contains an AEB)
-    by_system = table.set_index("system")
-    assert by_system.loc["two-stage", f"{MEASURE}_spared"] >= by_system.loc["aeb", f"{MEASURE}_spared"] - 1e-9
-    assert np.isnan(by_system.loc["aeb", "killed_cyclist_spared"])  # no function: not a number
+    assert _row(table, "two-stage")["spared"] >= _row(table, "aeb")["spared"] - 1e-9
 
 
 def test_the_files_and_the_section_say_which_case_set(with_none, tmp_path):
     section = write_benefit(with_none, tmp_path / "benefit", n_boot=200)
     names = {p.name for p in (tmp_path / "benefit").iterdir()}
-    assert {"benefit.csv", "benefit.md", "benefit-per-year.png", "benefit-per-year.svg", "risk-curves.png",
-            "risk-curves.svg", "section.html"} <= names
+    assert {"benefit.csv", "benefit.parquet", "benefit.md", "section.html"} <= names
+    assert {f"{f}.{e}" for f in FIGURES for e in ("png", "svg")} <= names and len(FIGURES) == 4
     body = section.read_text(encoding="utf-8")
     assert "not GIDAS" in body and "<code>default</code>" in body
-    assert "Joksch 1993" in body and "MAIS2+" in body  # what is counted and what is not
+    for text in ("Wang 2022", "Rosén and Sander 2009", "MAIS2+", "MAIS3+", "all crash modes (no side curve registered)",
+                 "as quoted by public implementations"):
+        assert text in body or html_escaped(text) in body, text
     assert "Masses: every case&#x27;s own (drawn from the documented car-fleet" in body  # the default set's drawn masses
     table = pd.read_csv(tmp_path / "benefit" / "benefit.csv")
-    assert table["system"].iloc[0] == "none" and table[f"{MEASURE}_spared"].iloc[0] == 0
-    assert f"{MEASURE}_spared_hi" in table and len(table) == 3
+    parquet = pd.read_parquet(tmp_path / "benefit" / "benefit.parquet")
+    assert list(parquet.columns) == list(table.columns) and len(parquet) == len(table) == 18
+    np.testing.assert_allclose(parquet["spared"].to_numpy(float), table["spared"].to_numpy(float), rtol=1e-12)
+    assert table["system"].iloc[0] == "none" and table["spared"].iloc[0] == 0
+    assert (parquet["case_set"] == DEFAULT_SET).all()
+    markdown = (tmp_path / "benefit" / "benefit.md").read_text(encoding="utf-8")
+    assert markdown.count(f"per year ({DEFAULT_SET})") == 3
+
+
+def html_escaped(text: str) -> str:
+    import html
+
+    return html.escape(text)
 
 
 def test_the_report_has_the_benefit_section(with_none, tmp_path):
