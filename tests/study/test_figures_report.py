@@ -93,7 +93,7 @@ def test_the_report_is_one_self_contained_page(written):
         assert f"<section id='{section}'>" in page
     assert "id='table-causes_v2x'" in page and "id='figure-impact-speed'" in page
     images = re.findall(r"<img [^>]*src='([^']*)'", page)
-    assert len(images) == 2 + len(DRAWN) + 2  # and the benefit section's two figures
+    assert len(images) == 2 + len(DRAWN) + 4  # and the benefit section's four figures (one per severity, the risk curves)
     assert all(src.startswith("data:image/png;base64,") for src in images)
     assert not re.search(r"(src|href)=['\"](https?:)?//", page)
     assert "<link" not in page and "<script" not in page

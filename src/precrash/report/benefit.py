@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import html
 import io
+import textwrap
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -54,7 +55,7 @@ SEVERITY_NAMES = {"MAIS2+": "MAIS2+ injured", "MAIS3+": "MAIS3+ injured", "fatal
 #: The severity's figure (file name without extension).
 SEVERITY_FIGURE = {"MAIS2+": "benefit-mais2", "MAIS3+": "benefit-mais3", "fatal": "benefit-fatal"}
 #: The name of the synthetic default set next to every person count.
-DEFAULT_SET = "synthetic default set (not GIDAS)"
+DEFAULT_SET = "synthetic default set, not GIDAS"
 #: The configuration id given to a ``none`` run made for this section.
 MADE_BASELINE = -1
 _FIGURE_CONFIGS = (("aeb", None), ("v2x", 2.0), ("two-stage", 2.0))
@@ -189,13 +190,15 @@ def severity_figure(table: pd.DataFrame, baseline: int, severity: str) -> Figure
     rows = table[(table["severity"] == severity) & (table["config"] != baseline)]
     configs = list(dict.fromkeys(rows["config"]))
     case_set = str(table["case_set"].iloc[0])
-    figure = new_figure(figsize=(10.0, 0.32 * len(configs) + 1.9))
+    figure = new_figure(figsize=(10.0, 0.32 * len(configs) + 2.6))
     panels = figure.subplots(1, len(COUNTED), sharey=True)
     y = np.arange(len(configs))[::-1]
+    handles = []
     for axes, population in zip(panels, COUNTED):
         part = rows[rows["population"] == population].set_index("config").loc[configs]
         base = table[(table["severity"] == severity) & (table["population"] == population) & (table["config"] == baseline)]
-        axes.set_title(f"{COUNTED[population]}\n{part['functions'].iloc[0] if len(part) else ''}", fontsize=7, y=1.0)
+        functions = textwrap.fill(str(part["functions"].iloc[0]) if len(part) else "", 62)
+        axes.set_title(f"{COUNTED[population]}\n{functions}", fontsize=7, y=1.0)
         spared = part["spared"].to_numpy(float)
         if not np.isfinite(spared).any():
             axes.text(0.5, 0.5, "no function registered\n(docs/injury.md)", transform=axes.transAxes, ha="center",
@@ -204,24 +207,27 @@ def severity_figure(table: pd.DataFrame, baseline: int, severity: str) -> Figure
         else:
             avoided = part["spared_avoided"].to_numpy(float)
             mitigated = part["spared_mitigated"].to_numpy(float)
-            axes.barh(y, avoided, height=0.6, color="#1f4e79", label="by the crashes avoided")
-            axes.barh(y, mitigated, left=avoided, height=0.6, color="#8fb3d9",
-                      label="by lower impact speeds")
+            bars = axes.barh(y, avoided, height=0.6, color="#1f4e79", label="spared by the crashes avoided")
+            slower = axes.barh(y, mitigated, left=avoided, height=0.6, color="#8fb3d9",
+                               label="spared by lower impact speeds")
             lo, hi = part["spared_lo"].to_numpy(float), part["spared_hi"].to_numpy(float)
-            axes.errorbar(spared, y, xerr=[spared - lo, hi - spared], fmt="o", color="#222", ms=3, capsize=3,
-                          label="spared, 95 % bootstrap interval")
+            whole = axes.errorbar(spared, y, xerr=[spared - lo, hi - spared], fmt="o", color="#222", ms=3, capsize=3,
+                                  label="spared in all, 95 % bootstrap interval")
+            handles = handles or [bars, slower, whole]
             total = float(base["persons_without"].iloc[0]) if len(base) else float("nan")
             if np.isfinite(total):
                 axes.axvline(total, color="#777", linestyle="--", linewidth=1.0)
                 axes.text(total, y[0] + 0.6, f" {total:,.1f} a year\n without a system", fontsize=7, va="bottom",
                           ha="right", color="#555")
-            axes.set_xlim(left=min(0.0, float(np.nanmin(lo))))
+            right = max(float(np.nanmax(hi)), total if np.isfinite(total) else 0.0)
+            axes.set_xlim(min(0.0, float(np.nanmin(lo))), 1.12 * right)
             axes.grid(axis="x", alpha=0.3)
-            axes.legend(fontsize=6, loc="lower right", frameon=False)
         axes.set_xlabel(f"{SEVERITY_NAMES[severity]} spared per year ({case_set})", fontsize=7)
         axes.set_ylim(-0.8, len(configs) + 0.6)
     panels[0].set_yticks(y, rows.drop_duplicates("config").set_index("config").loc[configs, "label"].tolist(), fontsize=7)
-    figure.tight_layout()
+    if handles:
+        figure.legend(handles, [h.get_label() for h in handles], loc="lower center", ncol=3, fontsize=7, frameon=False)
+    figure.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))
     return figure
 
 
@@ -229,7 +235,7 @@ def risk_curve_figure(runs: pd.DataFrame, baseline: int, registry: RiskRegistry)
     """The functions serving the slots, with the simulated stimuli drawn under them: the car
     occupants' delta-v (car-to-car crashes) and the car's impact speed in the cyclists' crashes,
     without a system and with the paper's figure configurations (weighted histograms)."""
-    figure = new_figure(figsize=(10.0, 4.8))
+    figure = new_figure(figsize=(10.0, 6.4))
     occupants, cyclists = figure.subplots(1, 2)
     groups = [("none", runs[runs["config"] == baseline])]
     for system, ttc in _FIGURE_CONFIGS:
@@ -262,7 +268,6 @@ def risk_curve_figure(runs: pd.DataFrame, baseline: int, registry: RiskRegistry)
                 density.hist(v, bins=bins, weights=w, histtype="step", linestyle=style, linewidth=1.0,
                              color=f"C{index}", label=label)
         density.set_ylabel("persons in crashes per year (weighted), per 3 km/h", fontsize=7)
-        density.legend(fontsize=6, loc="center right", frameon=False)
         drawn = 0
         for severity, colour in colours.items():
             seen: set[str] = set()
@@ -277,14 +282,16 @@ def risk_curve_figure(runs: pd.DataFrame, baseline: int, registry: RiskRegistry)
         if not drawn:
             axes.text(0.97, 0.93, "no registered risk function\n(docs/injury.md)", transform=axes.transAxes,
                       fontsize=8, ha="right", va="top")
-        else:
-            axes.legend(fontsize=6, loc="upper left", frameon=False)
+        lines, names = axes.get_legend_handles_labels()
+        steps, groups_named = density.get_legend_handles_labels()
+        axes.legend(lines + steps, names + [f"stimuli: {g}" for g in groups_named], fontsize=6, loc="upper center",
+                    bbox_to_anchor=(0.5, -0.16), frameon=False)
         axes.set_ylim(0.0, 1.0)
         axes.set_xlim(0.0, 120.0)
         axes.set_xlabel(stimulus)
         axes.set_ylabel("risk")
         axes.set_title(title, fontsize=9, y=1.0)  # y given: not re-placed at each draw (no tick labels on top)
-    figure.tight_layout()
+    figure.subplots_adjust(left=0.07, right=0.93, top=0.93, bottom=0.42, wspace=0.38)
     return figure
 
 
