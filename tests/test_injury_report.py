@@ -146,3 +146,25 @@ def test_the_drawing_pool_writes_the_same_benefit_files(with_none, tmp_path):
     assert here == sorted(p.name for p in (tmp_path / "pool").iterdir()) and "risk-curves.svg" in here
     for name in here:
         assert (tmp_path / "here" / name).read_bytes() == (tmp_path / "pool" / name).read_bytes(), name
+
+
+def test_a_study_that_chooses_joksch_counts_deaths_with_it(with_none):
+    chosen = {f"car_occupant/{i}/fatal": "joksch1993" for i in ("frontal", "near_side", "far_side", "rear")}
+    data = study(["none", "aeb", "two-stage"]).resolved()
+    results = precrash.run_study(study_from_dict({**data, "injury": chosen}), workers=1, progress=False, report=False)
+    from precrash.injury import JOKSCH_1993
+
+    out = results.outcomes
+    car_car = (out["population_opp"].astype(str) == "car_occupant") & ~out["avoided"]
+    for who in ("ego", "opp"):
+        np.testing.assert_allclose(out.loc[car_car, f"risk_killed_{who}"],
+                                   JOKSCH_1993(3.6 * out.loc[car_car, f"delta_v_{who}_mps"]), rtol=1e-12)
+    # the other severities and the cyclists keep the registry's order: the same as the plain study
+    for column in ("risk_mais3_ego", "risk_killed_opp"):
+        plain = with_none.outcomes.loc[~car_car, column] if column.endswith("opp") else with_none.outcomes[column]
+        mine = out.loc[~car_car, column] if column.endswith("opp") else out[column]
+        np.testing.assert_array_equal(mine.to_numpy(), plain.to_numpy())
+    table = results.benefit(n_boot=100)
+    assert _row(table, "aeb")["functions"] == "Joksch 1993, every impact direction"
+    assert _row(table, "aeb", "MAIS3+")["functions"].startswith("frontal impacts: Wang 2022, frontal")
+    assert results.study.study_hash() != with_none.study.study_hash()

@@ -192,7 +192,7 @@ def case_benefit(cases: pd.DataFrame, baseline_config, measures=None) -> pd.Data
     for n in names:
         out[f"{n}_with"] = out.pop(n)
         out[f"{n}_spared"] = out[f"{n}_without"] - out[f"{n}_with"]
-        out[f"{n}_spared_avoided"] = np.where(newly_avoided, out[f"{n}_without"], 0.0)
+        out[f"{n}_spared_avoided"] = np.where(newly_avoided, out[f"{n}_without"], 0.0 * out[f"{n}_without"])
         out[f"{n}_spared_mitigated"] = out[f"{n}_spared"] - out[f"{n}_spared_avoided"]
     return out
 
@@ -247,7 +247,7 @@ def yearly_benefit(cases: pd.DataFrame, baseline_config, n_boot: int = DEFAULT_N
             without = weights * base[n].to_numpy(float)
             with_ = weights * g[n].to_numpy(float)
             spared = without - with_
-            by_avoiding = np.where(newly_avoided, without, 0.0)
+            by_avoiding = np.where(newly_avoided, without, 0.0 * without)  # an unknown risk stays unknown
             parts = {"with": with_, "spared": spared, "spared_avoided": by_avoiding, "spared_mitigated": spared - by_avoiding}
             row[f"{n}_without"] = float(without.sum())
             for part, values in parts.items():
