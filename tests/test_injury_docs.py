@@ -1,4 +1,5 @@
-"""docs/injury.md: its Python code blocks run, and its registry table matches the registry."""
+"""docs/injury.md: its Python code blocks run, and its registry table matches the registry (filled,
+the functions in order, the labels)."""
 
 from __future__ import annotations
 
@@ -30,3 +31,9 @@ def test_the_registry_table_says_what_the_registry_holds():
                    and slot.severity in [s.strip() for s in line.split("|")[1].split("/")[2].split(",")])
         filled = registry.function(slot) is not None
         assert row.split("|")[2].strip().startswith("yes" if filled else "no"), slot.key
+        functions = row.split("|")[3]
+        ids = registry.entry(slot).ids
+        assert all(f"`{i}`" in functions for i in ids), slot.key  # every function of the slot, in order
+        assert [functions.index(f"`{i}`") for i in ids] == sorted(functions.index(f"`{i}`") for i in ids), slot.key
+        if filled:
+            assert registry.label(slot) in row, slot.key
