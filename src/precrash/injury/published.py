@@ -229,4 +229,5 @@ def registry_for(choices: dict[str, str] | None = None) -> RiskRegistry:
 
 
 #: Every function of the project's registry by id.
-FUNCTIONS: dict[str, RiskFunction] = {f.id: f for f in (*WANG.values(), ROSEN_SANDER_2009, JOKSCH_1993)}
+_ALL: tuple[RiskFunction, ...] = (*WANG.values(), ROSEN_SANDER_2009, JOKSCH_1993)
+FUNCTIONS: dict[str, RiskFunction] = {f.id: f for f in _ALL}

@@ -193,7 +193,7 @@ def severity_figure(table: pd.DataFrame, baseline: int, severity: str) -> Figure
     figure = new_figure(figsize=(10.0, 0.32 * len(configs) + 2.6))
     panels = figure.subplots(1, len(COUNTED), sharey=True)
     y = np.arange(len(configs))[::-1]
-    handles = []
+    handles: list = []  # the legend entries, from the first panel with bars
     for axes, population in zip(panels, COUNTED):
         part = rows[rows["population"] == population].set_index("config").loc[configs]
         base = table[(table["severity"] == severity) & (table["population"] == population) & (table["config"] == baseline)]

@@ -260,7 +260,7 @@ def _injury_choices(value: Any) -> dict[str, str]:
     if not isinstance(value, dict):
         raise ValueError('injury must be a table of "population/impact/severity" = "function id"')
     flat: dict[str, Any] = {}
-    stack = [((), value)]
+    stack: list[tuple[tuple[str, ...], dict]] = [((), value)]
     while stack:
         prefix, table = stack.pop()
         for key, inner in table.items():
