@@ -33,7 +33,7 @@ def test_a_typo_in_a_sweep_key_names_the_key_and_the_allowed_ones(tmp_path):
 
 
 def test_a_typo_at_the_top_level_and_in_the_cases_table(tmp_path):
-    with pytest.raises(InputError, match=r"unknown key 'sed'; allowed keys: name, description, seed, cases, parameters, sweep"):
+    with pytest.raises(InputError, match=r"unknown key 'sed'; allowed keys: name, description, seed, cases, parameters, injury, sweep"):
         study_from_dict(small_study(sed=3))
     bad = small_study()
     bad["cases"] = {"sorce": "default"}
