@@ -96,6 +96,7 @@ def test_the_files_and_the_section_say_which_case_set(with_none, tmp_path):
     body = section.read_text(encoding="utf-8")
     assert "not GIDAS" in body and "<code>default</code>" in body
     for text in ("Wang 2022", "Rosén and Sander 2009", "MAIS2+", "MAIS3+", "all crash modes (no side curve registered)",
+                 "public implementations of Rosén and Sander (2009), Wang (2022)",
                  "as quoted by public implementations"):
         assert text in body or html_escaped(text) in body, text
     assert "Masses: every case&#x27;s own (drawn from the documented car-fleet" in body  # the default set's drawn masses

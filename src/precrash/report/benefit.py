@@ -220,7 +220,7 @@ def severity_figure(table: pd.DataFrame, baseline: int, severity: str) -> Figure
                 axes.text(total, y[0] + 0.6, f" {total:,.1f} a year\n without a system", fontsize=7, va="bottom",
                           ha="right", color="#555")
             right = max(float(np.nanmax(hi)), total if np.isfinite(total) else 0.0)
-            axes.set_xlim(min(0.0, float(np.nanmin(lo))), 1.12 * right)
+            axes.set_xlim(min(0.0, float(np.nanmin(lo))), 1.12 * right if right > 0 else 1.0)  # nothing spared: a unit axis
             axes.grid(axis="x", alpha=0.3)
         axes.set_xlabel(f"{SEVERITY_NAMES[severity]} spared per year ({case_set})", fontsize=7)
         axes.set_ylim(-0.8, len(configs) + 0.6)
@@ -306,14 +306,23 @@ def _case_set_notice(results) -> str:
             "a year in the population they stand for) times the expected casualties.")
 
 
+def short_citation(function) -> str:
+    """``Wang (2022)``, ``Rosén and Sander (2009)``: the surnames of a function's authors and its year."""
+    surnames = [name.split()[0] for name in function.citation.authors.split(", ") if name.strip()]
+    who = surnames[0] if len(surnames) == 1 else (" and ".join(surnames) if len(surnames) == 2 else f"{surnames[0]} et al.")
+    return f"{who} ({function.citation.year})"
+
+
 def functions_note(registry: RiskRegistry) -> str:
     """What serves each counted population and severity, with the provenance the report must state."""
     parts = []
     for population, name in COUNTED.items():
+        by_text: dict[str, list[str]] = {}
         for severity in SEVERITY_NAMES:
-            parts.append(f"{name}, {severity}: {functions_text(registry, population, severity)}")
-    sources = sorted({f"{f.citation.authors.split(',')[0]} ({f.citation.year})" for f in
-                      (registry.function(s) for s in registry.filled()) if f is not None})
+            by_text.setdefault(functions_text(registry, population, severity), []).append(severity)
+        for text, severities in by_text.items():
+            parts.append(f"{name}, {' and '.join(severities)}: {text}")
+    sources = sorted({short_citation(f) for f in (registry.function(s) for s in registry.filled()) if f is not None})
     return ("Risk functions: " + "; ".join(parts) + ". Coefficients as quoted by public implementations of "
             + ", ".join(sources) + " (none read in the source's own tables; docs/injury.md). Not counted: the driver "
             "of a car in a crash with a bicycle (no function). One person per car (the driver) and per bicycle.")
@@ -395,13 +404,13 @@ def finish_benefit(pending: PendingBenefit, folder: str | Path) -> Path:
     write_atomic(folder / "benefit.md", markdown.encode("utf-8"))
     pngs = {name: paths[0] for name, paths in save_figures(pending.figures, folder).items()}
     base = table[table["config"] == baseline].set_index(["severity", "population"])
-    counts = ", ".join(f"{base.loc[(s, 'car_occupant'), 'persons_without']:,.1f} car occupants {SEVERITY_NAMES[s]}"
-                       for s in SEVERITY_NAMES)
+    occupants = ", ".join(f"{base.loc[(s, 'car_occupant'), 'persons_without']:,.1f} {SEVERITY_NAMES[s]}"
+                          for s in SEVERITY_NAMES)
     cyclists = base.loc[("fatal", "cyclist"), "persons_without"]
     body = (
         f"<div class='notice'>{pending.notice}</div>"
-        f"<p class='note'>Baseline: {html.escape(how)}: {html.escape(counts)} and {cyclists:,.1f} cyclist deaths a year "
-        f"in {base['weight_total'].iloc[0]:,.0f} crashes a year ({html.escape(case_set)}). "
+        f"<p class='note'>Baseline: {html.escape(how)}: car occupants {html.escape(occupants)}; cyclists "
+        f"{cyclists:,.1f} deaths; a year, in {base['weight_total'].iloc[0]:,.0f} crashes a year ({html.escape(case_set)}). "
         f"{html.escape(functions_note(pending.registry))} {html.escape(masses_note(runs, baseline, pending.source))} "
         "Spared persons are split into the part of the crashes the system avoids (their whole risk without it) and the "
         "part of the crashes that still happen at a lower impact speed (which can be negative where a slower ego is met "
