@@ -321,11 +321,23 @@ def functions_note(registry: RiskRegistry) -> str:
         for severity in SEVERITY_NAMES:
             by_text.setdefault(functions_text(registry, population, severity), []).append(severity)
         for text, severities in by_text.items():
-            parts.append(f"{name}, {' and '.join(severities)}: {text}")
-    sources = sorted({short_citation(f) for f in (registry.function(s) for s in registry.filled()) if f is not None})
+            named = severities[0] if len(severities) == 1 else f"{', '.join(severities[:-1])} and {severities[-1]}"
+            parts.append(f"{name}, {named}: {text}")
+    serving = {short_citation(f): f for f in (registry.function(s) for s in registry.filled()) if f is not None}
+    quoted = sorted(k for k, f in serving.items() if "public implementations" in f.provenance)
+    own = "".join(f" {k}: {f.provenance}." for k, f in sorted(serving.items()) if k not in quoted)
+    others: dict[tuple[str, ...], list[str]] = {}  # the functions that do not serve, by the slots holding them
+    for slot in registry.filled():
+        entry = registry.entry(slot)
+        rest = tuple(i for i in entry.ids if i != entry.serving.id) if entry.serving is not None else ()
+        if rest:
+            others.setdefault(rest, []).append(slot.key)
+    alternatives = "".join(f" The registry also holds {', '.join(ids)} for {', '.join(slots)} (a study chooses with "
+                           "injury.<slot> = \"<id>\")." for ids, slots in others.items())
     return ("Risk functions: " + "; ".join(parts) + ". Coefficients as quoted by public implementations of "
-            + ", ".join(sources) + " (none read in the source's own tables; docs/injury.md). Not counted: the driver "
-            "of a car in a crash with a bicycle (no function). One person per car (the driver) and per bicycle.")
+            + ", ".join(quoted) + " (not read in the source's own tables; docs/injury.md)." + own + alternatives
+            + " Not counted: the driver of a car in a crash with a bicycle (no function). One person per car (the "
+            "driver) and per bicycle.")
 
 
 def masses_note(runs: pd.DataFrame, baseline: int, source: str) -> str:
