@@ -42,6 +42,10 @@ VARIANTS = {
     "aeb Scanlon-like": dict(system="aeb", sensor_set="1R1V", aeb_ttc_threshold_s=1.0, onboard_delay_s=0.25),
     "v2x lossy channel": dict(system="v2x", v2x_ttc_s=2.0, v2x_penetration_rate=0.7, v2x_message_interval_s=0.1,
                               v2x_pdr_at_range=0.5, v2x_track_timeout_s=0.2, v2x_seed=3),
+    # the counterfactual removals' settings (docs/causes.md)
+    "two-stage ideal detection, gates off": dict(system="two-stage", sensor_set="1V", v2x_ttc_s=2.0, aeb_ideal_detection=True,
+                                                 pb_ideal_detection=True, aeb_use_ttc=False, pb_use_ego_accel=False),
+    "aeb no TTC, no ego acceleration": dict(system="aeb", sensor_set="1R1V", aeb_use_ttc=False, aeb_use_ego_accel=False),
 }
 TIMES = ("t_impact_s", "t_pb_s", "t_aeb_s")
 SPEEDS = ("ego_impact_speed_mps", "opp_impact_speed_mps", "rel_impact_speed_mps")

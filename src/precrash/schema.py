@@ -54,6 +54,7 @@ STAGE_SUMMARY: tuple[Column, ...] = (
     Column("t_tte_s", "float64", "s", "first time at or after t* that there is no time to evade (stages with TTE)"),
     Column("t_ttc_s", "float64", "s", "first time at or after t* that the TTC threshold holds"),
     Column("t_ego_a_s", "float64", "s", "first time at or after t* that the ego-acceleration condition holds"),
+    Column("t_known_s", "float64", "s", "first time that the opponent is known to the stage (at any time)"),
     Column("steering", "boolean", "", "Steering: a heading changed by more than the threshold within the TTC window before impact"),
     Column("opp_accel", "boolean", "", "Opponent acceleration: |a| above the threshold while the opponent was known"),
 )

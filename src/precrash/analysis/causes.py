@@ -60,12 +60,13 @@ class _Terms:
     g_mps2: float
     friction_known: bool
     max_decel_mps2: float
-    use_tte: bool
+    switched_on: frozenset[str]  # the trigger conditions the stage has (TTE, TTC and Ego acceleration can be off)
 
 
 def _terms(config: Configuration, stage: str) -> _Terms:
     brake = getattr(config, stage)
-    return _Terms(config.plant.dt_s, config.plant.g_mps2, config.plant.friction_known, brake.max_decel_mps2, brake.use_tte)
+    on = {"det"} | {name for name, used in (("tte", brake.use_tte), ("ttc", brake.use_ttc), ("ego_a", brake.use_ego_accel)) if used}
+    return _Terms(config.plant.dt_s, config.plant.g_mps2, config.plant.friction_known, brake.max_decel_mps2, frozenset(on))
 
 
 def stage_causes(summary: dict[str, np.ndarray], t_fire: np.ndarray, mu: np.ndarray, stage: str, config: Configuration):
@@ -81,7 +82,7 @@ def stage_causes(summary: dict[str, np.ndarray], t_fire: np.ndarray, mu: np.ndar
     has_star = np.isfinite(t_star)
     with np.errstate(invalid="ignore"):
         late = has_star & (~np.isfinite(t_fire) | (np.rint((t_fire - t_star) / terms.dt_s) > 1))
-    causes = [name for name in TRIGGER_CAUSES if name != "tte" or terms.use_tte]
+    causes = [name for name in TRIGGER_CAUSES if name in terms.switched_on]
     delays = np.stack([
         np.where(np.isfinite(first := np.asarray(summary[FIRST_HOLD[name]], dtype=float)), first - t_star, np.inf)
         for name in causes
@@ -99,7 +100,7 @@ def stage_causes(summary: dict[str, np.ndarray], t_fire: np.ndarray, mu: np.ndar
 
 def stage_cause(summary: dict, t_fire: float, mu: float, stage: str, config: Configuration) -> StageCause:
     """Classify one stage of one crash that was not avoided (see the module docstring)."""
-    arrays = {name: np.array([summary[name]], dtype=float) for name in SUMMARY_FIELDS}
+    arrays = {name: np.array([summary.get(name, np.nan)], dtype=float) for name in SUMMARY_FIELDS}
     primary, flags = stage_causes(arrays, np.array([t_fire]), np.array([mu]), stage, config)
     return StageCause(str(primary[0]), frozenset(name for name, held in flags.items() if held[0]))
 

@@ -46,7 +46,7 @@ from .plant import (
 from .prediction import CTRV, CV, INTENT, MODEL_CODES
 from .sat import QUADRATIC_SCRATCH, _linear_entry, _overlap, _quadratic_hits, _sight_blocked, quadratic_hits_into  # noqa: F401  (tests use them here)
 from .stopping import stopping_distance
-from .summary import C_T_STAR, N_SUMMARY, fold_steering, fold_step, needs_tte, waits_for_detection, write_summary
+from .summary import C_T_KNOWN, C_T_STAR, N_SUMMARY, fold_steering, fold_step, needs_tte, waits_for_detection, write_summary
 
 INF = math.inf
 __all__ = ["N_OUT", "STAGE_NAMES", "pack_configuration", "record_pair", "run_kernel"]
@@ -65,8 +65,8 @@ N_GLOBAL = len(GLOBAL_FIELDS)
 
 # -- the per-stage parameter table (rows in the order of STAGE_NAMES) ---------------------------
 STAGE_FIELDS: tuple[str, ...] = ("fitted", "max_decel", "jerk", "delay", "ttc_threshold", "accel_threshold",
-                                 "safety_distance", "use_tte")
-S_FITTED, S_MAX, S_JERK, S_DELAY, S_TTC, S_ACC, S_DS, S_TTE = range(len(STAGE_FIELDS))
+                                 "safety_distance", "use_tte", "use_ttc", "use_ego_accel", "ideal_detection")
+S_FITTED, S_MAX, S_JERK, S_DELAY, S_TTC, S_ACC, S_DS, S_TTE, S_USE_TTC, S_USE_ACC, S_IDEAL = range(len(STAGE_FIELDS))
 N_STAGE_FIELDS = len(STAGE_FIELDS)
 
 # -- output and signal slots, by name ------------------------------------------------------------
@@ -129,7 +129,8 @@ def pack_configuration(config: Configuration) -> tuple[np.ndarray, np.ndarray]:
     for row, name in enumerate(STAGE_NAMES):  # each stage's component and whether it is fitted
         stage, fitted = getattr(config, name), getattr(config, f"has_{name}")
         stages[row] = (float(fitted), stage.max_decel_mps2, stage.jerk_mps3, stage.delay_s, stage.ttc_threshold_s,
-                       stage.ego_accel_threshold_mps2, stage.safety_distance_m, float(stage.use_tte))
+                       stage.ego_accel_threshold_mps2, stage.safety_distance_m, float(stage.use_tte),
+                       float(stage.use_ttc), float(stage.use_ego_accel), float(stage.ideal_detection))
     return g, stages
 
 
@@ -205,12 +206,18 @@ def _time_to_collision(g, dx, dy, ce, se, co, so, ehl, ehw, ohl, ohw, v, ov):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def _accel_ok(st, stage, a_now):
+    """The ego-acceleration condition of stage ``stage`` (always true where it is switched off)."""
+    return st[stage, S_USE_ACC] < 0.5 or a_now <= st[stage, S_ACC]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _evaluate_stage(g, st, stage, ttc, x_crash, v, plant, t, command, a_now, g_mu):
     """Stage ``stage``'s trigger conditions but Detection and TTE, from the step's TTC [s] and
     x_crash [m] (with the stage's safety distance): (predicted, TTC ok, x_stop, TTB ok,
     acceleration ok). ``command``: the plant's commanded deceleration at t [m/s^2]."""
     predicted = ttc < INF
-    ttc_ok = predicted and ttc <= st[stage, S_TTC]
+    ttc_ok = predicted and (st[stage, S_USE_TTC] < 0.5 or ttc <= st[stage, S_TTC])
     plan = st[stage, S_MAX]
     level = command
     if g[G_FRICTION_KNOWN] > 0.5:
@@ -218,7 +225,7 @@ def _evaluate_stage(g, st, stage, ttc, x_crash, v, plant, t, command, a_now, g_m
         level = min(level, g_mu)
     x_stop = stopping_distance(v, plant_remaining_delay(plant, t, st[stage, S_DELAY]), level, plan, st[stage, S_JERK])
     ttb_ok = v > 0.0 and x_crash - x_stop <= 0.0
-    accel_ok = a_now <= st[stage, S_ACC]
+    accel_ok = _accel_ok(st, stage, a_now)
     return predicted, ttc_ok, x_stop, ttb_ok, accel_ok
 
 
@@ -364,7 +371,12 @@ def _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r
             ready[stage] = False
             if st[stage, S_FITTED] < 0.5:
                 continue
-            if stage == PB:
+            if st[stage, S_IDEAL] > 0.5:  # seen from the first step: known once the sensor's delay has passed
+                if stage == PB:
+                    known = k >= steps_v2x or (g[G_PB_ONBOARD] > 0.5 and k >= steps_onb)
+                else:
+                    known = k >= steps_onb
+            elif stage == PB:
                 known = known_v2x or (g[G_PB_ONBOARD] > 0.5 and known_onb)
             else:
                 known = known_onb
@@ -374,6 +386,8 @@ def _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r
             if (done or (stopped and summary[stage, C_T_STAR] == INF)) and not record:
                 if known and abs(oa) > g[G_OPP_ACC]:
                     summary[stage, N_SUMMARY - 1] = 1.0
+                if known and summary[stage, C_T_KNOWN] == INF:
+                    summary[stage, C_T_KNOWN] = t
                 continue
             if not known and not record and waits_for_detection(summary, stage, st[stage, S_TTE] > 0.5):
                 continue
@@ -404,7 +418,7 @@ def _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r
                 predicted, ttc_ok, x_stop, ttb_ok, accel_ok = _evaluate_stage(
                     g, st, stage, ttc, x_crash, v, plant, t, command_now, a_now, g_mu)
             else:
-                predicted, ttc_ok, x_stop, ttb_ok, accel_ok = False, False, INF, False, a_now <= st[stage, S_ACC]
+                predicted, ttc_ok, x_stop, ttb_ok, accel_ok = False, False, INF, False, _accel_ok(st, stage, a_now)
             use_tte = st[stage, S_TTE] > 0.5
             others_ok = predicted and ttc_ok and ttb_ok and accel_ok
             no_evade = False

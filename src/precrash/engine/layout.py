@@ -44,6 +44,7 @@ SUMMARY_SPEC: tuple[Field, ...] = (
     Field("t_tte_s", "s", "first step at or after t* with no time to evade (TTE stages only)"),
     Field("t_ttc_s", "s", "first step at or after t* with TTC <= the stage's threshold"),
     Field("t_ego_a_s", "s", "first step at or after t* with ego acceleration <= the stage's threshold"),
+    Field("t_known_s", "s", "first step at which the stage's sensor knows the opponent (any time)"),
     Field("steering", "bool", "ego or opponent heading range over [t_i - TTC threshold, t_i] above the threshold"),
     Field("opp_accel", "bool", "|opponent acceleration| above the threshold while known, before the crash"),
 )

@@ -69,6 +69,17 @@ class Stage:
     accel_threshold: float
     safety_distance: float
     use_tte: bool
+    use_ttc: bool = True
+    use_ego_accel: bool = True
+    ideal_detection: bool = False
+
+    def ttc_holds(self, ttc: float | None) -> bool:
+        """The TTC condition for a predicted TTC [s] (None: no crash predicted)."""
+        return ttc is not None and (not self.use_ttc or ttc <= self.ttc_threshold)
+
+    def accel_holds(self, a_now: float) -> bool:
+        """The ego-acceleration condition for the ego's acceleration now [m/s^2]."""
+        return not self.use_ego_accel or a_now <= self.accel_threshold
 
 
 
@@ -79,7 +90,8 @@ def stage_views(config: Configuration) -> tuple[Stage, ...]:
         if getattr(config, f"has_{name}"):
             c = getattr(config, name)
             stages.append(Stage(name, c.max_decel_mps2, c.jerk_mps3, c.delay_s, c.ttc_threshold_s,
-                                c.ego_accel_threshold_mps2, c.safety_distance_m, c.use_tte))
+                                c.ego_accel_threshold_mps2, c.safety_distance_m, c.use_tte, c.use_ttc, c.use_ego_accel,
+                                c.ideal_detection))
     return tuple(stages)
 
 
@@ -170,7 +182,7 @@ def evaluate_stage(stage: Stage, config: Configuration, mu: float, ego: tuple, o
         memo["ttc"] = geo.first_entry(memo["config_space"], rel_v, t_max=config.prediction.horizon_s)
     config_space, ttc = memo["config_space"], memo["ttc"]
     predicted = ttc is not None
-    ttc_ok = ttc is not None and ttc <= stage.ttc_threshold
+    ttc_ok = stage.ttc_holds(ttc)
 
     # the tube: the opponent's footprint grown by d_s on every side, swept over the horizon
     ds = stage.safety_distance
@@ -185,7 +197,7 @@ def evaluate_stage(stage: Stage, config: Configuration, mu: float, ego: tuple, o
     x_stop = _stopping(stage, config, mu, ev, plant, t)
     ttb = (x_crash - x_stop) / ev if ev > 0.0 else math.inf
     ttb_ok = ev > 0.0 and x_crash - x_stop <= 0.0
-    accel_ok = a_now <= stage.accel_threshold
+    accel_ok = stage.accel_holds(a_now)
 
     if stage.use_tte and "no_evade" not in memo:
         # evasive offset 1/2 a tau^2 to either side, heading unchanged: the opponent's
@@ -256,9 +268,9 @@ def _evaluate_sampled(stage: Stage, config: Configuration, mu: float, ego: tuple
     if stage.use_tte and "no_evade" not in memo:
         memo["no_evade"] = sampled.no_time_to_evade(ego_motion, opp_motion, offset, sizes, horizon, config.evasion.lat_accel_mps2)
     no_evade = stage.use_tte and memo["no_evade"]
-    ttc_ok = predicted and ttc <= stage.ttc_threshold
+    ttc_ok = stage.ttc_holds(ttc if predicted else None)
     ttb_ok = v > 0.0 and x_crash - x_stop <= 0.0
-    accel_ok = a_now <= stage.accel_threshold
+    accel_ok = stage.accel_holds(a_now)
     return {
         "predicted": predicted,
         "ttc": ttc,
@@ -425,7 +437,11 @@ def simulate_case(cases: CaseSet, i: int, config: Configuration, record: bool = 
         step_motions: dict[str, tuple] = {}
         step_memo: dict[str, dict] = {}
         for stage in stages:
-            known = known_v2x or ((config.pb.detect == "v2x+onboard") and known_onboard) if stage.name == "pb" else known_onboard
+            onboard_too = config.pb.detect == "v2x+onboard"
+            if stage.ideal_detection:  # the sensors see the opponent from step 0: known once their delay has passed
+                known = (k >= steps_v2x or (onboard_too and k >= steps_onboard)) if stage.name == "pb" else k >= steps_onboard
+            else:
+                known = known_v2x or (onboard_too and known_onboard) if stage.name == "pb" else known_onboard
             ego_state, opp_state = (0.0, 0.0, epsi, v), (rx, ry, opsi, ov)
             motions = None
             window = stage.name if model == pm.CTRV else ""  # one set of motions per step, per sensor delay with ctrv

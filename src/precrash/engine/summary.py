@@ -17,8 +17,9 @@ import numpy as np
 
 from .layout import FIRST_HOLD, SUMMARY_FIELDS, SUMMARY_TIMES
 
-C_T_STAR, C_T_DET, C_T_TTE, C_T_TTC, C_T_ACC, C_STEER, C_OPP_ACC = (
-    SUMMARY_FIELDS.index(name) for name in ("t_star_s", "t_det_s", "t_tte_s", "t_ttc_s", "t_ego_a_s", "steering", "opp_accel")
+C_T_STAR, C_T_DET, C_T_TTE, C_T_TTC, C_T_ACC, C_T_KNOWN, C_STEER, C_OPP_ACC = (
+    SUMMARY_FIELDS.index(name)
+    for name in ("t_star_s", "t_det_s", "t_tte_s", "t_ttc_s", "t_ego_a_s", "t_known_s", "steering", "opp_accel")
 )
 N_SUMMARY = len(SUMMARY_FIELDS)
 N_SUMMARY_TIMES = len(SUMMARY_TIMES)
@@ -46,6 +47,8 @@ def fold_step(summary, stage, t, fired, known, opp_accel_high, predicted, ttb_ok
     """
     if known and opp_accel_high:
         summary[stage, C_OPP_ACC] = 1.0
+    if known and summary[stage, C_T_KNOWN] == math.inf:
+        summary[stage, C_T_KNOWN] = t
     if fired:
         return
     if summary[stage, C_T_STAR] == math.inf and predicted and ttb_ok:

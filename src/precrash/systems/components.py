@@ -70,6 +70,11 @@ class BrakeStage(Component):
     ego_accel_threshold_mps2: float = setting(1.0, "m/s^2", "fires only if the ego acceleration is at most this")
     safety_distance_m: float = setting(0.5, "m", "safety distance d_s around the opponent's tube", ge=0.0)
     use_tte: StrictBool = setting(True, "", "'no time to evade' is a trigger condition")
+    use_ttc: StrictBool = setting(True, "", "'TTC <= threshold' is a trigger condition (off: any predicted crash will do)")
+    use_ego_accel: StrictBool = setting(True, "", "'ego acceleration <= threshold' is a trigger condition")
+    ideal_detection: StrictBool = setting(
+        False, "", "the stage's sensors see the opponent from the first step (no occlusion, range, field of view or "
+        "V2X loss): known once the sensor's delay has passed")
 
 
 class PartialBrake(BrakeStage):
