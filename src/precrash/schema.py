@@ -101,7 +101,19 @@ INJURY_COLUMNS: tuple[Column, ...] = (
         Column(f"risk_killed_{who}", "float64", "", f"{whom}: expected fatalities (one person) from the registered risk function; 0 when avoided, NaN where the slot is empty"),
     )),
 )
-OUTCOME_COLUMNS = OUTCOME_COLUMNS + INJURY_COLUMNS
+#: The counterfactual removals (:data:`precrash.analysis.counterfactual.REMOVALS`, named here so that the
+#: schema stays at the base of the layers; a test holds the two equal).
+COUNTERFACTUAL_REMOVALS: tuple[str, ...] = ("det", "tte", "ttc", "ego_a", "fri_known", "fri_1", "ste", "opp_a")
+#: The counterfactual columns (``causes.counterfactual = true``; docs/causes.md): missing for avoided
+#: runs and for configurations without the option.
+COUNTERFACTUAL_COLUMNS: tuple[Column, ...] = (
+    Column("cf_runs", "Int64", "", "counterfactual re-simulations made for this crash"),
+    *(Column(f"cf_saved_{name}", "boolean", "", f"the crash is avoided with {name} removed (missing: the removal cannot change the run)")
+      for name in COUNTERFACTUAL_REMOVALS),
+    Column("cf_order", "Int64", "", "size of the smallest set of removals that avoids the crash (1 to 3; missing: none within the bound)"),
+    Column("cf_sets", "string", "", "every smallest set of removals that avoids the crash: '+' within a set, '|' between sets"),
+)
+OUTCOME_COLUMNS = OUTCOME_COLUMNS + INJURY_COLUMNS + COUNTERFACTUAL_COLUMNS
 #: Columns a study adds to each run.
 STUDY_COLUMNS: tuple[Column, ...] = (Column("case_index", "int64", "", "position of the case in the study's case set"),)
 

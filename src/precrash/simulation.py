@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .analysis import counterfactual as cf
 from .analysis.causes import classify_outcomes
 from .cases.caseset import CaseSet
 from .cases.sources import load_cases
@@ -33,7 +34,7 @@ from .engine.layout import N_OUT, OUTPUT_INDEX, STAGE_NAMES, SUMMARY_FIELDS
 from .engine.reference import simulate_case
 from .injury.columns import case_masses_of, injury_columns
 from .progress import progress_bar
-from .schema import conform, setting_dtype
+from .schema import COUNTERFACTUAL_COLUMNS, conform, setting_dtype
 from .systems.brakes import Configuration, configure
 from .systems.parameters import SETTINGS
 
@@ -72,6 +73,38 @@ def _kernel_rows(cases: CaseSet, configs: Sequence[Configuration], show_progress
     return out
 
 
+def _reference_pairs(cases: CaseSet, configs: list[Configuration], pair_case: np.ndarray, pair_config: np.ndarray) -> np.ndarray:
+    """The reference engine over (case, configuration) pairs (the kernel's ``run_kernel`` signature)."""
+    out = np.full((len(pair_case), N_OUT), np.nan)
+    for p, (i, c) in enumerate(zip(pair_case, pair_config)):
+        out[p] = simulate_case(cases, int(i), configs[int(c)], record=False).row
+    return out
+
+
+def _counterfactual_columns(cases: CaseSet, configs: Sequence[Configuration], raw: np.ndarray, engine: str) -> list[dict]:
+    """The counterfactual columns of every configuration with ``causes.counterfactual`` (docs/causes.md):
+    one search over all their crashes, with the engine the outcomes came from."""
+    n = len(cases)
+    crashes: list[cf.Crash] = []
+    for c, config in enumerate(configs):
+        if config.causes.counterfactual and (config.has_aeb or config.has_pb):
+            block = raw[c * n : (c + 1) * n]
+            crashes += [cf.crash_of(block[i], i, c, float(cases.t0[i]), cases.dt)
+                        for i in np.flatnonzero(block[:, OUTPUT_INDEX["avoided"]] < 0.5)]
+    columns = [{col.name: pd.array([None] * n, dtype=col.dtype) for col in COUNTERFACTUAL_COLUMNS} for _ in configs]
+    if not crashes:
+        return columns
+    runner = K.run_kernel if engine == "kernel" else _reference_pairs
+    for crash, answer in zip(crashes, cf.explain(cases, list(configs), crashes, runner)):
+        target = columns[crash.config]
+        target["cf_runs"][crash.case] = answer.runs
+        for name, saved in answer.saved.items():
+            target[f"cf_saved_{name}"][crash.case] = saved
+        target["cf_order"][crash.case] = answer.order
+        target["cf_sets"][crash.case] = cf.set_text(answer.sets)
+    return columns
+
+
 def _reference_rows(cases: CaseSet, configs: Sequence[Configuration], show_progress) -> np.ndarray:
     out = np.full((len(cases) * len(configs), N_OUT), np.nan)
     with progress_bar(len(out), "simulating (reference)", unit="runs", enabled=show_progress) as bar:
@@ -104,6 +137,7 @@ def simulate_configurations(
         raw = _reference_rows(cases, configs, progress)
     else:
         raise ValueError(f"unknown engine {engine!r} (kernel or reference)")
+    counterfactual = _counterfactual_columns(cases, configs, raw, engine)
     frames = []
     n = len(cases)
     summary_columns = _summary_columns()
@@ -125,6 +159,7 @@ def simulate_configurations(
         frame = pd.DataFrame(columns)  # one construction, not a column at a time
         parts = [frame, classify_outcomes(frame, config, cases.mu)] if causes else [frame]
         parts.append(injury_columns(frame, masses))
+        parts.append(pd.DataFrame(counterfactual[c]))
         frames.append(pd.concat(parts, axis=1))
     outcomes = conform(pd.concat(frames, ignore_index=True))  # the schema's dtypes, once for all configurations
     attach(outcomes, configurations_table(configs), rejected_table(cases))

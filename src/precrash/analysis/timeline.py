@@ -11,8 +11,10 @@ import math
 import numpy as np
 
 from ..cases.caseset import CaseSet
+from ..engine.kernel import run_kernel
 from ..systems.brakes import Configuration
 from ..vocabulary import STAGE_LABELS
+from . import counterfactual
 from .story import case_story
 
 _STAGE_TITLE = STAGE_LABELS
@@ -72,4 +74,9 @@ def explain(cases: CaseSet, case_id: str, config: Configuration) -> str:
             lines.append(f"    cause                          {cause.label}  (flags: {flags})")
     if not o["avoided"] and story.causes:
         lines.append(f"  crash cause: {story.label}")
+        answer = counterfactual.explain_case(cases, i, config, run_kernel(cases, [config], np.array([i]), np.array([0]))[0],
+                                             run_kernel)
+        if answer is not None:
+            lines.append("  counterfactual (re-simulated with one cause removed, docs/causes.md):")
+            lines += counterfactual.answer_lines(answer)
     return "\n".join(lines)

@@ -149,6 +149,8 @@ class CauseThresholds(Component):
 
     steering_threshold_deg: float = setting(10.0, "deg", "cause Steering: heading change within the TTC window", ge=0.0, le=180.0)
     opp_accel_threshold_mps2: float = setting(1.0, "m/s^2", "cause Opponent acceleration: |a| above this while known", ge=0.0)
+    counterfactual: StrictBool = setting(
+        False, "", "re-simulate every crash once per cause with that cause removed, then pairs and triples (docs/causes.md)")
 
 
 #: Group name (the prefix of the flat names) -> (component class, prefix of its Python keywords).
