@@ -60,7 +60,15 @@ def test_only_the_known_removal_saves_a_constructed_crash(known_outcomes, name):
     assert row["cf_order"] == 1 and set(row["cf_sets"].split("|")) == KNOWN[name][1]
     # every removal that applies was run once, no more (a single removal saves it: no pairs)
     applied = [r for r in cf.REMOVALS if not pd.isna(row[f"cf_saved_{r}"])]
-    assert row["cf_runs"] == len(applied)
+    replayed = [r for r in cf.REPLAYED if r in applied]
+    assert [r for r in cf.REPLAYED if not pd.isna(row[f"cf_replay_crash_{r}"])] == replayed
+    assert row["cf_runs"] == len(applied) + len(replayed)
+
+
+def test_the_straightened_swerve_still_crashes_without_a_system(known_outcomes):
+    """The straight paths keep the conflict: the AEB avoids that crash, it does not vanish by itself."""
+    row = known_outcomes[2].loc["late-swerve"]
+    assert _true(row["cf_saved_ste"]) and _true(row["cf_replay_crash_ste"])
 
 
 def test_rule_based_cause_of_the_constructed_crashes(known_outcomes):
@@ -109,7 +117,7 @@ def test_no_columns_without_the_option_and_none_for_avoided_runs(known_outcomes)
 
 def test_removals_are_the_schema_columns():
     assert cf.REMOVALS == schema.COUNTERFACTUAL_REMOVALS
-    assert cf.MAX_RUNS_PER_CRASH == 8 + 21 + 35
+    assert cf.MAX_RUNS_PER_CRASH == 8 + 2 + 21 + 35
 
 
 # -- the case transforms -----------------------------------------------------------------------------
@@ -160,3 +168,23 @@ def test_why_shows_the_rules_and_the_counterfactual(known_outcomes):
     assert lines["det"].rstrip().endswith("avoided") and lines["ttc"].rstrip().endswith("crash")
     assert lines["fri_1"].rstrip().endswith("cannot change the run")
     assert "smallest saving set (1): det" in text
+
+
+def test_tables_and_figure_of_the_constructed_crashes(known_outcomes):
+    from precrash.report.counterfactual import counterfactual_tables, saved_chart, saved_chart_data
+
+    _, config, outcomes = known_outcomes
+    frame = outcomes.reset_index()
+    frame["label"], frame["variant"] = config.label(), ""
+    tables = {t.name: t for t in counterfactual_tables(frame)}
+    saved = tables["counterfactual_saved"].cells()
+    row = f"{config.label()} (5 crashes)"
+    assert saved.loc[row, "Det"].startswith("20.0 ") and saved.loc[row, "Fri (μ = 1)"].startswith("20.0 ")
+    assert saved.loc[row, "needs a pair"].startswith("0.0 ")
+    agreement = tables[next(n for n in tables if n.startswith("counterfactual_agreement_"))].cells()
+    assert agreement.loc["Det (1)", "Det"].startswith("100.0 ") and agreement.loc["Det (1)", "TTE"].startswith("0.0 ")
+    assert agreement.loc["Ste (1)", "Ste"].startswith("100.0 ")
+    assert agreement.loc["Ste (1)", "Ste: no crash without a system"].startswith("0.0 ")
+    assert "counterfactual_not_classified" not in tables  # the rules classify every one of them
+    figure = saved_chart(saved_chart_data(frame))
+    assert len(figure.axes) == 1

@@ -47,6 +47,8 @@ SUBSTITUTIONS: dict[str, str] = {
     # the paper preset is 1000 cases x 23 configurations: paper-small.toml has its sweeps at 1R/1V and
     # V2X TTC 2 s (5 configurations) on one case, in this process (no pool to start)
     "--preset paper": "paper-small.toml --workers 1",
+    # the counterfactual preset on one case (SYN0005, a crash of each of its systems)
+    "--preset counterfactual": "counterfactual-small.toml --workers 1",
     'run_study("paper"': 'run_study("paper-small.toml", workers=1',
     # a study file of your own: a small one (one case x 2 configurations)
     "my-study.toml": "small-study.toml",
@@ -109,6 +111,9 @@ def write_stand_ins(folder: Path) -> None:
         if "pb.ttc_threshold_s" in sweep["parameters"]:
             sweep["parameters"]["pb.ttc_threshold_s"] = [2.0]
     (folder / "paper-small.toml").write_text(_toml(paper), encoding="utf-8")
+    counterfactual = preset("counterfactual").model_dump(mode="json")
+    counterfactual["cases"] = {"source": "default", "case_ids": ["SYN0005"]}
+    (folder / "counterfactual-small.toml").write_text(_toml(counterfactual), encoding="utf-8")
     for name in ("paper", "prediction"):  # calibrate --preset rewrites them
         preset_file = ROOT / "src" / "precrash" / "study" / "presets" / f"{name}.toml"
         (folder / f"{name}-preset.toml").write_text(preset_file.read_text(encoding="utf-8"), encoding="utf-8")

@@ -144,7 +144,7 @@ def test_the_shipped_record_holds_the_search():
     assert isinstance(search["seed"], int) and search["rounds"]
 
 
-@pytest.mark.parametrize("name", ["paper", "prediction"])
+@pytest.mark.parametrize("name", ["paper", "prediction", "counterfactual"])
 def test_the_default_set_presets_use_the_calibrated_tte_lateral_acceleration(name):
     text = resources.files("precrash").joinpath(f"study/presets/{name}.toml").read_text(encoding="utf-8")
     assert tomllib.loads(text)["parameters"]["evasion"]["lat_accel_mps2"] == cal.EVADE_LAT_ACCEL_MPS2

@@ -45,8 +45,13 @@ class StudyResults(StudyRun):
         return summary_table(self.outcomes, self.parameters)
 
     def tables(self) -> dict[str, Table]:
-        """The paper's tables that this study has the configurations for, by name."""
-        return paper_tables(self.outcomes)
+        """The paper's tables that this study has the configurations for, then the counterfactual
+        cause tables of the configurations with ``causes.counterfactual`` (docs/causes.md), by name."""
+        from .report.counterfactual import counterfactual_tables
+
+        tables = paper_tables(self.outcomes)
+        tables.update((table.name, table) for table in counterfactual_tables(self.outcomes))
+        return tables
 
     def axis_tables(self) -> dict[str, list[Table]]:
         """Per swept axis (V2X TTC, friction known, TTE, other settings): its avoided table and

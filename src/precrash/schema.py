@@ -110,6 +110,8 @@ COUNTERFACTUAL_COLUMNS: tuple[Column, ...] = (
     Column("cf_runs", "Int64", "", "counterfactual re-simulations made for this crash"),
     *(Column(f"cf_saved_{name}", "boolean", "", f"the crash is avoided with {name} removed (missing: the removal cannot change the run)")
       for name in COUNTERFACTUAL_REMOVALS),
+    *(Column(f"cf_replay_crash_{name}", "boolean", "", f"the case with {name} removed still crashes without any system (missing: not replayed)")
+      for name in ("ste", "opp_a")),
     Column("cf_order", "Int64", "", "size of the smallest set of removals that avoids the crash (1 to 3; missing: none within the bound)"),
     Column("cf_sets", "string", "", "every smallest set of removals that avoids the crash: '+' within a set, '|' between sets"),
 )

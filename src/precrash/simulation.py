@@ -100,6 +100,8 @@ def _counterfactual_columns(cases: CaseSet, configs: Sequence[Configuration], ra
         target["cf_runs"][crash.case] = answer.runs
         for name, saved in answer.saved.items():
             target[f"cf_saved_{name}"][crash.case] = saved
+        for name, crashed in answer.replay_crash.items():
+            target[f"cf_replay_crash_{name}"][crash.case] = crashed
         target["cf_order"][crash.case] = answer.order
         target["cf_sets"][crash.case] = cf.set_text(answer.sets)
     return columns

@@ -42,10 +42,16 @@ REMOVALS: tuple[str, ...] = ("det", "tte", "ttc", "ego_a", "fri_known", "fri_1",
 COMBINED: tuple[str, ...] = ("det", "tte", "ttc", "ego_a", "fri_1", "ste", "opp_a")
 #: The largest set of removals tried.
 MAX_ORDER = 3
-#: The bound on re-simulations of one crash: every single removal, then every pair and triple of COMBINED.
-MAX_RUNS_PER_CRASH = len(REMOVALS) + math.comb(len(COMBINED), 2) + math.comb(len(COMBINED), 3)
 #: Removals that change the case rather than the configuration.
 CASE_TRANSFORMS: tuple[str, ...] = ("fri_1", "ste", "opp_a")
+#: The transforms that change the motions: their transformed case is also replayed without a system
+#: (does the crash happen at all without the cause?).
+REPLAYED: tuple[str, ...] = ("ste", "opp_a")
+#: The bound on re-simulations of one crash: every single removal and the replays, then every pair and
+#: triple of COMBINED.
+MAX_RUNS_PER_CRASH = len(REMOVALS) + len(REPLAYED) + math.comb(len(COMBINED), 2) + math.comb(len(COMBINED), 3)
+#: The marker of a replay without a system in a task's removals.
+NO_SYSTEM = "no_system"
 #: Crashes searched per engine call of each order (bounds the memory of the transformed cases).
 CRASH_CHUNK = 512
 
@@ -69,6 +75,7 @@ class Answer:
     """What the re-simulations say about one crash."""
 
     saved: dict[str, bool | None]  # per single removal; None: it cannot change the run
+    replay_crash: dict[str, bool | None] = dataclasses.field(default_factory=dict)  # per REPLAYED: crash without a system
     order: int | None = None  # size of the smallest set of removals that saves it (None: none within the bound)
     sets: list[tuple[str, ...]] = dataclasses.field(default_factory=list)  # every set of that size that saves it
     runs: int = 0
@@ -119,6 +126,8 @@ def removed_configuration(config: Configuration, removals: Sequence[str]) -> Con
     """The configuration with the setting removals of ``removals`` applied (on every fitted stage)."""
     fields = {"det": ("ideal_detection", True), "tte": ("use_tte", False), "ttc": ("use_ttc", False),
               "ego_a": ("use_ego_accel", False)}
+    if NO_SYSTEM in removals:
+        return dataclasses.replace(config, system="none")
     changes: dict[str, object] = {}
     for name in removals:
         if name in fields:
@@ -221,19 +230,25 @@ def explain(cases: CaseSet, configs: Sequence[Configuration], crashes: Sequence[
 
 def _explain_chunk(cases: CaseSet, configs: Sequence[Configuration], crashes: Sequence[Crash], run: Runner) -> list[Answer]:
     usable = [applicable(configs[c.config], cases, c) for c in crashes]
-    answers = [Answer(saved={name: (False if name in use else None) for name in REMOVALS}) for use in usable]
+    answers = [Answer(saved={name: (False if name in use else None) for name in REMOVALS},
+                      replay_crash={name: None for name in REPLAYED}) for use in usable]
     open_ = list(range(len(crashes)))
     for order in range(1, MAX_ORDER + 1):
         tasks = []
         for index in open_:
             names = usable[index] if order == 1 else tuple(r for r in COMBINED if r in usable[index])
             tasks += [(index, combo) for combo in itertools.combinations(names, order)]
+            if order == 1:
+                tasks += [(index, (name, NO_SYSTEM)) for name in REPLAYED if name in usable[index]]
         if not tasks:
             break
         avoided = _variant_runs(cases, configs, crashes, tasks, run)
         for (index, combo), saved in zip(tasks, avoided):
             answer = answers[index]
             answer.runs += 1
+            if NO_SYSTEM in combo:
+                answer.replay_crash[combo[0]] = not bool(saved)
+                continue
             if order == 1:
                 answer.saved[combo[0]] = bool(saved)
             if saved:
@@ -262,7 +277,10 @@ def answer_lines(answer: Answer) -> list[str]:
     lines = []
     for name in REMOVALS:
         saved = answer.saved[name]
-        lines.append(f"    {REMOVAL_WORDS[name]:<46} {'cannot change the run' if saved is None else ('avoided' if saved else 'crash')}")
+        text = "cannot change the run" if saved is None else ("avoided" if saved else "crash")
+        if answer.replay_crash.get(name) is not None:
+            text += ", " + ("a crash" if answer.replay_crash[name] else "no crash") + " without a system"
+        lines.append(f"    {REMOVAL_WORDS[name]:<46} {text}")
     if answer.order is None:
         lines.append(f"    no set of up to {MAX_ORDER} removals avoids it ({answer.runs} runs)")
     else:

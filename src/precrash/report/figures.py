@@ -43,6 +43,7 @@ from ..vocabulary import (
     SYSTEM_LABELS,
     cause_label,
 )
+from .counterfactual import saved_chart, saved_chart_data
 from .tables import CAUSE_COLUMNS, OTHER, STAGE_OF, TTC, TWO_STAGE_PAIRS, cause_labels, configurations
 
 if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn (figure_files.new_figure)
@@ -338,6 +339,9 @@ def figure_jobs(outcomes: pd.DataFrame, parameters: tuple[str, ...] = ()) -> dic
     for config in configs.itertuples(index=False):
         rows = config_rows(outcomes, config.config)
         jobs[f"causes-{slug(config.label)}"] = (cause_chart, (cause_chart_columns(rows), config.label))
+    saved = saved_chart_data(outcomes)
+    if saved is not None:
+        jobs["counterfactual-saved"] = (saved_chart, (saved,))
     return jobs
 
 

@@ -150,6 +150,9 @@ def _figure_caption(name: str, labels: Mapping[str, str]) -> str:
     if name == "impact-speed":
         return ("Ego impact speed without and with each system (avoided crashes at 0 km/h); coinciding curves are "
                 "drawn wider underneath and dashed on top.")
+    if name == "counterfactual-saved":
+        return ("Crashes avoided when one cause is removed and the crash simulated again (docs/causes.md), in % of each "
+                "configuration's crashes, with 95 % Wilson intervals; a crash may be saved by several removals.")
     if name.startswith("along-"):
         return f"Avoided crashes against {labels.get(name, name)}, per system; shaded: 95 % Wilson intervals."
     return (f"Crash causes: {labels.get(name, name)}. Left: primary causes, as counted in the tables; they and "
@@ -215,6 +218,11 @@ def study_sections(
     causes = [tables[name] for name in ("causes_v2x", "causes_two_stage", "aeb_friction") if name in tables]
     if causes:
         sections.append(Section("causes", "Crash causes", "".join(table_html(t) for t in causes)))
+    counterfactual = [t for name, t in tables.items() if name.startswith("counterfactual_")]
+    if counterfactual:
+        body = "".join(_table_block(t) for t in counterfactual)
+        body += "".join(figure_html(figures[n][0], n, _figure_caption(n, figure_labels)) for n in figures if n.startswith("counterfactual-"))
+        sections.append(Section("counterfactual-causes", "Counterfactual crash causes", body))
     if paper_comparison is not None:
         sections.append(paper_comparison)
     axes = axes_section(axis_tables or {}, figures, figure_labels)
@@ -226,7 +234,7 @@ def study_sections(
         if len(table.rows) > LONG_TABLE_ROWS:
             body = details_html(f"Avoided share of each of the {len(table.rows)} configurations", body)
         sections.append(Section("other-configurations", table.title, body))
-    study_figures = [n for n in figures if not n.startswith(("along-", "causes-"))]
+    study_figures = [n for n in figures if not n.startswith(("along-", "causes-", "counterfactual-"))]
     cause_figures = [n for n in figures if n.startswith("causes-")]
     body = "".join(figure_html(figures[n][0], n, _figure_caption(n, figure_labels)) for n in study_figures)
     if cause_figures:
