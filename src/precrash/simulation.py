@@ -89,7 +89,7 @@ def _counterfactual_columns(cases: CaseSet, configs: Sequence[Configuration], ra
     for c, config in enumerate(configs):
         if config.causes.counterfactual and (config.has_aeb or config.has_pb):
             block = raw[c * n : (c + 1) * n]
-            crashes += [cf.crash_of(block[i], i, c, float(cases.t0[i]), cases.dt)
+            crashes += [cf.crash_of(block[i], int(i), c, float(cases.t0[i]), cases.dt)
                         for i in np.flatnonzero(block[:, OUTPUT_INDEX["avoided"]] < 0.5)]
     columns = [{col.name: pd.array([None] * n, dtype=col.dtype) for col in COUNTERFACTUAL_COLUMNS} for _ in configs]
     if not crashes:

@@ -46,7 +46,16 @@ from .plant import (
 from .prediction import CTRV, CV, INTENT, MODEL_CODES
 from .sat import QUADRATIC_SCRATCH, _linear_entry, _overlap, _quadratic_hits, _sight_blocked, quadratic_hits_into  # noqa: F401  (tests use them here)
 from .stopping import stopping_distance
-from .summary import C_T_KNOWN, C_T_STAR, N_SUMMARY, fold_steering, fold_step, needs_tte, waits_for_detection, write_summary
+from .summary import (
+    C_T_KNOWN,
+    C_T_STAR,
+    N_SUMMARY,
+    fold_steering,
+    fold_step,
+    needs_tte,
+    waits_for_detection,
+    write_summary,
+)
 
 INF = math.inf
 __all__ = ["N_OUT", "STAGE_NAMES", "pack_configuration", "record_pair", "run_kernel"]
