@@ -53,7 +53,7 @@ def main() -> None:
               f"most {int(crashes['cf_runs'].max())}); orders {orders}; without the option {base:.2f} s, with it "
               f"{total:.2f} s (+{total - base:.2f} s)")
         frame["config"] = c
-        frame["label"] = config.label()
+        frame["label"] = config.label(ignore=("evasion.lat_accel_mps2", "causes.counterfactual"))
         frame["variant"] = ""
         frame["pb.ttc_threshold_s"] = config.pb.ttc_threshold_s if config.has_pb else np.nan
         frames.append(frame)
