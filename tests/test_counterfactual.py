@@ -83,15 +83,27 @@ def test_engines_equal_on_the_counterfactual_runs(known_outcomes):
     pd.testing.assert_frame_equal(kernel[CF_COLUMNS], reference[CF_COLUMNS])
 
 
-def test_engines_equal_on_a_varied_sample():
-    """Random crashes (turning, accelerating, occluded, slippery) with the 2-stage brake: the same
-    answers, pairs and triples included."""
-    cases = CaseSet.from_cases(varied_cases(16, seed=5), strict=True)
-    config = configure("two-stage", "1V", v2x_ttc_s=1.25, settings=PAPER)
+def _engines_equal_on_varied(n: int, seed: int, system: str) -> pd.DataFrame:
+    cases = CaseSet.from_cases(varied_cases(n, seed=seed), strict=True)
+    config = configure(system, "1V", v2x_ttc_s=1.25, settings=PAPER)
     kernel = simulate_configurations(cases, [config])
     reference = simulate_configurations(cases, [config], engine="reference")
-    assert (~kernel["avoided"]).sum() >= 4
     pd.testing.assert_frame_equal(kernel[CF_COLUMNS], reference[CF_COLUMNS])
+    return kernel
+
+
+@pytest.mark.slow  # the reference engine over some 30 runs (20 s on the shared machine); the constructed crashes' test is fast
+def test_engines_equal_on_a_varied_sample():
+    """Random crashes (turning, accelerating, occluded, slippery) with the 2-stage brake: the same answers."""
+    kernel = _engines_equal_on_varied(5, 8, "two-stage")
+    assert (~kernel["avoided"]).sum() == 3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("system", ["aeb", "v2x", "two-stage"])
+def test_engines_equal_on_many_varied_crashes(system):
+    kernel = _engines_equal_on_varied(60, 11, system)
+    assert (kernel["cf_order"] >= 2).any()  # pairs (or triples) compared too
 
 
 def test_pairs_when_no_single_removal_saves_it():
