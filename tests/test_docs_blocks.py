@@ -67,6 +67,7 @@ SUBSTITUTIONS: dict[str, str] = {
     "src/precrash/data/synthetic_calibration.json": "synthetic_calibration.json",
     "src/precrash/study/presets/paper.toml": "paper-preset.toml",
     "src/precrash/study/presets/prediction.toml": "prediction-preset.toml",
+    "src/precrash/study/presets/counterfactual.toml": "counterfactual-preset.toml",
     # your own trajectory tables: the example of docs/data-formats.md
     "my-trajectories/": str(ROOT / "tests" / "data" / "trajectory-tables") + "/",
     # make's recipes are printed, not run (make test would run this suite; make run is the
@@ -114,7 +115,7 @@ def write_stand_ins(folder: Path) -> None:
     counterfactual = preset("counterfactual").model_dump(mode="json")
     counterfactual["cases"] = {"source": "default", "case_ids": ["SYN0005"]}
     (folder / "counterfactual-small.toml").write_text(_toml(counterfactual), encoding="utf-8")
-    for name in ("paper", "prediction"):  # calibrate --preset rewrites them
+    for name in ("paper", "prediction", "counterfactual"):  # calibrate --preset rewrites them
         preset_file = ROOT / "src" / "precrash" / "study" / "presets" / f"{name}.toml"
         (folder / f"{name}-preset.toml").write_text(preset_file.read_text(encoding="utf-8"), encoding="utf-8")
     small = {"name": "small", "description": "one case, two configurations",
