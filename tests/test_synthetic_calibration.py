@@ -154,7 +154,7 @@ def test_the_calibrated_tte_lateral_acceleration_is_the_model_default():
     assert Evasion().lat_accel_mps2 == float(shipped["evade_lat_accel_mps2"]) == cal.EVADE_LAT_ACCEL_MPS2
     assert SETTINGS["evasion.lat_accel_mps2"].default == cal.EVADE_LAT_ACCEL_MPS2
     assert SETTINGS["evasion.lat_accel_mps2"].source == "calibration"
-    for name in ("paper", "prediction"):
+    for name in ("paper", "prediction", "counterfactual"):
         text = resources.files("precrash").joinpath(f"study/presets/{name}.toml").read_text(encoding="utf-8")
         assert "lat_accel_mps2" not in json.dumps(tomllib.loads(text)), name
 

@@ -54,6 +54,7 @@ STAGE_SUMMARY: tuple[Column, ...] = (
     Column("t_tte_s", "float64", "s", "first time at or after t* that there is no time to evade (stages with TTE)"),
     Column("t_ttc_s", "float64", "s", "first time at or after t* that the TTC threshold holds"),
     Column("t_ego_a_s", "float64", "s", "first time at or after t* that the ego-acceleration condition holds"),
+    Column("t_known_s", "float64", "s", "first time that the opponent is known to the stage (at any time)"),
     Column("steering", "boolean", "", "Steering: a heading changed by more than the threshold within the TTC window before impact"),
     Column("opp_accel", "boolean", "", "Opponent acceleration: |a| above the threshold while the opponent was known"),
 )
@@ -102,7 +103,21 @@ INJURY_COLUMNS: tuple[Column, ...] = (
           for name, what in (("mais2", "MAIS2+ injured"), ("mais3", "MAIS3+ injured"), ("killed", "fatalities"))),
     )),
 )
-OUTCOME_COLUMNS = OUTCOME_COLUMNS + INJURY_COLUMNS
+#: The counterfactual removals (:data:`precrash.analysis.counterfactual.REMOVALS`, named here so that the
+#: schema stays at the base of the layers; a test holds the two equal).
+COUNTERFACTUAL_REMOVALS: tuple[str, ...] = ("det", "tte", "ttc", "ego_a", "fri_known", "fri_1", "ste", "opp_a")
+#: The counterfactual columns (``causes.counterfactual = true``; docs/causes.md): missing for avoided
+#: runs and for configurations without the option.
+COUNTERFACTUAL_COLUMNS: tuple[Column, ...] = (
+    Column("cf_runs", "Int64", "", "counterfactual re-simulations made for this crash"),
+    *(Column(f"cf_saved_{name}", "boolean", "", f"the crash is avoided with {name} removed (missing: the removal cannot change the run)")
+      for name in COUNTERFACTUAL_REMOVALS),
+    *(Column(f"cf_replay_crash_{name}", "boolean", "", f"the case with {name} removed still crashes without any system (missing: not replayed)")
+      for name in ("ste", "opp_a")),
+    Column("cf_order", "Int64", "", "size of the smallest set of removals that avoids the crash (1 to 3; missing: none within the bound)"),
+    Column("cf_sets", "string", "", "every smallest set of removals that avoids the crash: '+' within a set, '|' between sets"),
+)
+OUTCOME_COLUMNS = OUTCOME_COLUMNS + INJURY_COLUMNS + COUNTERFACTUAL_COLUMNS
 #: Columns a study adds to each run.
 STUDY_COLUMNS: tuple[Column, ...] = (Column("case_index", "int64", "", "position of the case in the study's case set"),)
 

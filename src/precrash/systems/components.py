@@ -119,6 +119,12 @@ class BrakeStage(Component):
                                               ge=-MAX_ACCEL_MPS2, le=MAX_ACCEL_MPS2)
     safety_distance_m: float = setting(0.5, "m", "safety distance d_s around the opponent's tube", source="paper", ge=0.0, le=10.0)
     use_tte: StrictBool = setting(True, "", "'no time to evade' is a trigger condition", source="paper")
+    use_ttc: StrictBool = setting(True, "", "'TTC <= threshold' is a trigger condition (off: any predicted crash will do)",
+                                   source="precrash")
+    use_ego_accel: StrictBool = setting(True, "", "'ego acceleration <= threshold' is a trigger condition", source="precrash")
+    ideal_detection: StrictBool = setting(
+        False, "", "the stage's sensors see the opponent from the first step (no occlusion, range, field of view or "
+        "V2X loss): known once the sensor's delay has passed", source="precrash")
 
 
 class PartialBrake(BrakeStage):
@@ -208,6 +214,8 @@ class CauseThresholds(Component):
                                             ge=0.0, le=180.0)
     opp_accel_threshold_mps2: float = setting(1.0, "m/s^2", "cause Opponent acceleration: |a| above this while known",
                                               source="MODEL.md", ge=0.0, le=MAX_ACCEL_MPS2)
+    counterfactual: StrictBool = setting(
+        False, "", "re-simulate every crash once per cause with that cause removed, then pairs and triples (docs/causes.md)", source="precrash")
 
 
 #: Group name (the prefix of the flat names) -> (component class, prefix of its Python keywords).
