@@ -483,6 +483,50 @@ def run_command(
 # -- end of precrash run -------------------------------------------------------------------------------
 
 
+@app.command("sensitivity")
+def sensitivity_command(
+    study: str = typer.Argument(..., help="a study file (TOML) or a preset name (e.g. 'assumptions') with a [sensitivity] table"),
+    out: Path = typer.Option(..., "--out", help="results folder (a run started again with it resumes)"),
+    workers: int | None = typer.Option(None, "--workers", help="threads (local), processes, or Dask workers of a local cluster (default: all cores)"),
+    scheduler: str | None = typer.Option(None, "--scheduler", help="address of a running Dask scheduler, e.g. tcp://host:8786"),
+    executor: str = typer.Option("local", "--executor", help="local (this process, numba threads), processes (a process pool) or dask"),
+    chunk_size: int | None = typer.Option(None, "--chunk-size", help="(case x configuration) runs per chunk [default 1000]"),
+    restart: bool = typer.Option(False, "--restart", help="discard the results already in --out", metavar=""),
+) -> None:
+    """Sensitivity analysis: what each base configuration's shares depend on (docs/sensitivity.md)."""
+    from .results import run_sensitivity
+    from .study.indices import MEASURE
+    from .study.model import as_study
+
+    if chunk_size is not None and chunk_size < 1:
+        raise PrecrashError(f"--chunk-size must be at least 1 run, not {chunk_size}")
+    if workers is not None and workers < 1:
+        raise PrecrashError(f"--workers must be at least 1, not {workers}")
+    if executor not in ("local", "processes", "dask"):
+        raise PrecrashError(f"--executor must be local, processes or dask, not {executor!r}")
+    check_output_folder(out)
+    chosen = as_study(study)
+    try:
+        results = run_sensitivity(chosen, out=out, workers=workers, executor=executor, scheduler=scheduler,
+                                  chunk_size=chunk_size, restart=restart)
+    except KeyboardInterrupt:
+        typer.echo(f"interrupted; the finished chunks are kept in {out}: run the same command again to resume", err=True)
+        raise typer.Exit(code=130) from None
+    manifest = results.run.manifest
+    timings = manifest.get("timings", {})
+    done = (f"{manifest['n_runs']:,} runs in {timings.get('simulate_s') or 0:.1f} s" if results.run.chunks_run
+            else "already simulated (every stored file verified)")
+    typer.echo(f"{chosen.name}: {chosen.sensitivity.method}, {len(chosen.sensitivity.factor)} factors, "
+               f"{len(results.plan.bases)} base configurations, {manifest['n_configurations']} configurations, {done}")
+    for points in results.plan.bases:
+        ranked = results.ranked(points.base.index)
+        top = ranked[ranked["applies"]].head(3)
+        measure = MEASURE[chosen.sensitivity.method]
+        words = ", ".join(f"{r.factor} ({getattr(r, measure):.2f})" for r in top.itertuples())
+        typer.echo(f"  {points.base.label}: avoided {top['value'].iloc[0]:.1f} %; most: {words}")
+    typer.echo(f"report: {out / 'report.html'}")
+
+
 # -- precrash compare: two studies side by side -----------------------------------------------------
 @app.command()
 def compare(

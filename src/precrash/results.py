@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import dataclass
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
@@ -25,7 +26,8 @@ from .report.paper_comparison import PaperComparison, paper_comparison
 from .report.tables import Table, paper_tables, summary_table
 from .study.executors import Chunk, one_thread
 from .study.guard import check_main_guard_early
-from .study.model import Study
+from .study.model import Study, as_study
+from .study.plan import SamplePlan
 from .study.results import StudyRun, read_run
 from .study.runner import simulate_study
 from .study.store import ResultsStore
@@ -142,6 +144,11 @@ def run_study(
     """
     from .report.writer import write_deliverables
 
+    if not isinstance(study, Study):
+        study = as_study(study)
+    if study.sensitivity is not None:
+        raise PrecrashError(f"study {study.name!r} has a [sensitivity] table: run it with `precrash sensitivity` "
+                            "(precrash.run_sensitivity), or remove the table to run its sweeps alone")
     check_main_guard_early(executor, workers, scheduler)
     options = dict(workers=workers, executor=executor, scheduler=scheduler, chunk_size=chunk_size, progress=progress, on_chunk=on_chunk)
     if out is None:
@@ -187,3 +194,72 @@ def load_results(directory: str | Path, *, partial: bool = False) -> StudyResult
     """
     runs, study, manifest, configurations = read_run(directory, partial=partial)
     return StudyResults(runs, study, manifest, directory, configurations=configurations)
+
+
+@dataclass
+class SensitivityResults:
+    """A sensitivity analysis: its runs (a :class:`~precrash.study.results.StudyRun` whose
+    configurations are the design's points), the sample plan and the indices, long form
+    (:func:`precrash.study.indices.sensitivity_indices`)."""
+
+    run: StudyRun
+    plan: SamplePlan
+    indices: pd.DataFrame
+
+    def ranked(self, config: int | None = None, output: str = "avoided", weighted: bool = False) -> pd.DataFrame:
+        """The factors ranked for one output of one base configuration (default: the first)."""
+        rows = self.indices[(self.indices["output"] == output) & (self.indices["weighted"] == weighted)]
+        chosen = int(rows["config"].iloc[0]) if config is None else config
+        return rows[rows["config"] == chosen].sort_values(["rank", "factor"]).reset_index(drop=True)
+
+
+def run_sensitivity(
+    study: Study | str | Path,
+    *,
+    out: str | Path | None = None,
+    workers: int | None = None,
+    executor="local",
+    scheduler: str | None = None,
+    chunk_size: int | None = None,
+    restart: bool = False,
+    progress: bool | None = None,
+    on_chunk: Callable[[Chunk], None] | None = None,
+) -> SensitivityResults:
+    """Run the sensitivity analysis of a study with a ``[sensitivity]`` table (docs/sensitivity.md).
+
+    Every point of the design is a configuration of the study machinery
+    (:func:`precrash.study.runner.simulate_study`): resumable in ``out``, on every executor, the
+    same rows whatever the executor and chunking. With ``out``, writes ``tables/sensitivity.md``,
+    ``.csv``, ``tables/sensitivity_points.csv``, ``figures/sensitivity-*`` and ``report.html``.
+    The arguments are those of :func:`run_study`.
+    """
+    from .report.sensitivity_writer import write_sensitivity
+    from .study.indices import sensitivity_indices
+    from .study.plan import plan_samples
+
+    study = as_study(study)
+    if study.sensitivity is None:
+        raise PrecrashError(f"study {study.name!r} has no [sensitivity] table (docs/sensitivity.md); run it with `precrash run`")
+    plan = plan_samples(study)
+    check_main_guard_early(executor, workers, scheduler)
+    options = dict(workers=workers, executor=executor, scheduler=scheduler, chunk_size=chunk_size, progress=progress, on_chunk=on_chunk)
+    if out is None:
+        run, _ = simulate_study(study, **options)
+        return SensitivityResults(run, plan, sensitivity_indices(plan, study.sensitivity, run.runs))
+    wall_started = time.perf_counter()
+    store = ResultsStore(out)
+    try:
+        with store.opened(restart=restart):
+            run, _ = simulate_study(study, store=store, **options)
+            indices = sensitivity_indices(plan, study.sensitivity, run.runs)
+            write_sensitivity(run, plan, indices, store)
+            if store.manifest.get("status") != "complete":
+                store.manifest["status"] = "complete"
+                store.manifest.setdefault("timings", {})["wall_s"] = time.perf_counter() - wall_started
+                store.write_manifest()
+            run.manifest = store.manifest
+    except OSError as error:
+        if error.errno in DISK_FULL:
+            raise PrecrashError(disk_full_message(error, f"sensitivity results in {out}")) from None
+        raise
+    return SensitivityResults(run, plan, indices)

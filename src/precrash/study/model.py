@@ -48,6 +48,7 @@ from ..errors import ConfigurationError, InputError
 from ..systems import parameters as settings
 from ..systems.brakes import system_name
 from ..systems.sensors import sensor_set_name
+from .sensitivity import Sensitivity
 
 #: Decimal places kept for range values (so that 0.1 + 0.2 is 0.3).
 _RANGE_DECIMALS = 10
@@ -267,6 +268,9 @@ class Study(_Strict):
     #: parameters override them). They do not appear in the configurations' labels.
     parameters: dict[str, Any] = Field(default_factory=dict)
     sweep: list[Sweep] = Field(min_length=1)
+    #: A sensitivity analysis over the sweeps' configurations (:mod:`precrash.study.sensitivity`);
+    #: such a study runs with ``precrash sensitivity``.
+    sensitivity: Sensitivity | None = None
 
     @field_validator("parameters", mode="before")
     @classmethod
@@ -282,6 +286,17 @@ class Study(_Strict):
         doubled = sorted({label for label in labels if labels.count(label) > 1})
         if doubled:
             raise ValueError(f"sweep label {', '.join(map(repr, doubled))} is used more than once")
+        if self.sensitivity is not None:
+            factors = self.sensitivity.settings_of()
+            for sweep in self.sweep:
+                swept = sorted(factors & set(sweep.parameters))
+                if swept:
+                    raise ValueError(f"sensitivity: {', '.join(swept)} is swept by sweep {sweep.label!r}; "
+                                     "a factor ranges a setting that the sweeps leave alone")
+            points = configurations * (1 + self.sensitivity.n_points())
+            if points > MAX_CONFIGURATIONS:
+                raise ValueError(f"sensitivity: {configurations} base configurations x {self.sensitivity.n_points()} points "
+                                 f"make up to {points:.3g} configurations, more than {MAX_CONFIGURATIONS}; use fewer samples or factors")
         return self
 
     def with_axis(self, name: str, values: list[Any]) -> Study:
@@ -306,7 +321,10 @@ class Study(_Strict):
         out = {"name": self.name, "description": self.description, "seed": self.seed, "cases": cases}
         if self.parameters:  # only when set, so that the hash of a study without them is unchanged
             out["parameters"] = dict(self.parameters)
-        return {**out, "sweep": sweeps}
+        out["sweep"] = sweeps
+        if self.sensitivity is not None:  # likewise
+            out["sensitivity"] = self.sensitivity.model_dump(exclude_none=True)
+        return out
 
     def to_toml(self) -> str:
         """The resolved study as TOML (loads back to an equal study)."""

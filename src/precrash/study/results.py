@@ -19,7 +19,8 @@ from ..errors import InputError, PrecrashError
 from ..systems.brakes import HEADLINE
 from .model import Study, study_from_dict
 from .store import MANIFEST, STUDY_FILE, ResultsStore, sort_outcomes
-from .sweep import configurations_frame, plan_configurations, swept_parameters
+from .plan import planned_configurations
+from .sweep import configurations_frame, swept_parameters
 
 #: Columns of the configurations table joined onto every run of the outcome table.
 IDENTIFYING = ("sweep", "label", "variant")
@@ -50,7 +51,7 @@ class StudyRun:
         self.directory = Path(directory) if directory is not None else None
         self.chunks_run = 0
         if configurations is None:
-            configurations = configurations_frame(plan_configurations(study))
+            configurations = configurations_frame(planned_configurations(study))
         self._configurations = configurations
         self.outcomes = self._join(runs)
 
@@ -70,7 +71,7 @@ class StudyRun:
     def parameters(self) -> list[str]:
         """The swept settings (flat names), in the order of the study file."""
         stored = self.manifest.get("swept_parameters")
-        return list(stored) if stored is not None else swept_parameters(plan_configurations(self.study))
+        return list(stored) if stored is not None else swept_parameters(planned_configurations(self.study))
 
     @property
     def rejected(self) -> pd.DataFrame:

@@ -30,7 +30,8 @@ from .guard import check_main_guard
 from .model import Study, as_study
 from .results import StudyRun
 from .store import ResultsStore, sort_outcomes
-from .sweep import configurations_frame, plan_configurations, swept_parameters
+from .plan import planned_configurations
+from .sweep import configurations_frame, swept_parameters
 
 
 def _host() -> dict[str, Any]:
@@ -91,7 +92,7 @@ def simulate_study(
     wall_started = time.perf_counter()
     started = _now()
     study = as_study(study)
-    planned = plan_configurations(study)
+    planned = planned_configurations(study)  # the sweeps', or a sensitivity design's points
     steps = {p.configuration.plant.dt_s for p in planned}
     if len(steps) > 1:
         raise ConfigurationError(f"all configurations of a study must share plant.dt_s; this one has {sorted(steps)}")

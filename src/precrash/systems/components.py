@@ -126,7 +126,7 @@ class Prediction(Component):
 class Evasion(Component):
     """The evasive manoeuvre of the 'no time to evade' condition (MODEL.md section 4)."""
 
-    lat_accel_mps2: float = setting(6.0, "m/s^2", "lateral acceleration of the evasive manoeuvre (TTE)", ge=0.1, le=20.0)
+    lat_accel_mps2: float = setting(3.0, "m/s^2", "lateral acceleration of the evasive manoeuvre (TTE)", ge=0.1, le=20.0)
 
 
 class Plant(Component):
