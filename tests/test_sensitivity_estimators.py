@@ -4,6 +4,7 @@ a sensitivity run resumes to the files of an uninterrupted one."""
 
 from __future__ import annotations
 
+import pandas as pd
 import pytest
 
 from precrash import run_sensitivity
@@ -131,3 +132,17 @@ def test_an_interrupted_run_resumes_to_the_files_of_a_clean_run(tmp_path, bindin
     assert parts == sorted(p.name for p in (interrupted / "outcomes").iterdir())
     for part in parts:
         assert (interrupted / "outcomes" / part).read_bytes() == (clean / "outcomes" / part).read_bytes()
+
+
+def test_dask_gives_the_indices_of_a_serial_run(binding_store):
+    """The design's points run as chunks of the study machinery on any executor (here a local
+    Dask cluster of threads): the same rows, so the same indices."""
+    pytest.importorskip("distributed")
+    from precrash.study.executors import DaskExecutor
+
+    study = study_from_dict(binding_study(binding_store, "morris", samples=4))
+    serial = run_sensitivity(study, workers=1, progress=False)
+    dask = run_sensitivity(study, executor=DaskExecutor(workers=2, processes=False), chunk_size=5, progress=False)
+    assert dask.run.manifest["executor"]["kind"] == "dask"
+    pd.testing.assert_frame_equal(dask.run.runs, serial.run.runs, check_exact=True)
+    pd.testing.assert_frame_equal(dask.indices, serial.indices, check_exact=True)

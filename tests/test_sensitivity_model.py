@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 import tomli_w
 
+from cli_support import run_cli
 from precrash import run_sensitivity, run_study
 from precrash.errors import InputError, PrecrashError
 from precrash.study.model import preset, study_from_dict
 from precrash.study.plan import plan_samples
 from precrash.study.sweep import plan_configurations
-from tests.cli_support import run_cli
 
 CASE_IDS = [f"SYN{i:04d}" for i in range(1, 9)]
 
@@ -144,3 +144,27 @@ def test_the_cli_gives_one_line_for_a_bad_table(tmp_path, capsys):
 def test_the_cli_refuses_a_study_without_a_table(capsys, tmp_path):
     code, _, stderr = run_cli(capsys, "sensitivity", "paper", "--out", str(tmp_path / "out"))
     assert code == 2 and "has no [sensitivity] table" in stderr and len(stderr.strip().splitlines()) == 1
+
+
+def test_method_and_samples_can_be_replaced_and_are_checked_again(tmp_path, capsys):
+    assumptions = preset("assumptions")
+    assert assumptions.sensitivity.method == "sobol" and assumptions.sensitivity.samples == 32
+    oat = assumptions.with_sensitivity(method="oat")
+    assert oat.sensitivity.method == "oat" and oat.sensitivity.samples is None and oat.sensitivity.factor == assumptions.sensitivity.factor
+    assert oat.study_hash() != assumptions.study_hash()
+    code, _, stderr = run_cli(capsys, "sensitivity", "assumptions", "--samples", "48", "--out", str(tmp_path / "out"))
+    assert code == 2 and "power of 2" in stderr and len(stderr.strip().splitlines()) == 1
+
+
+def test_the_assumptions_preset_ranges_each_open_setting_within_its_own_range():
+    """Every factor's base value (the model's default) lies inside its range, and each says why."""
+    study = preset("assumptions")
+    plan = plan_samples(study)
+    assert [b.base.label for b in plan.bases] == ["AEB 1R/1V", "V2X partial brake 1R/1V, V2X TTC 2 s", "2-stage brake 1R/1V, V2X TTC 2 s"]
+    assert [len(set(b.configs)) for b in plan.bases] == [352, 352, 448] and len(plan.planned) == 3 + 352 + 352 + 448
+    base = plan.bases[2].base.configuration
+    for factor in study.sensitivity.factor:
+        assert factor.why
+        for name in factor.settings:
+            assert factor.low <= base.value(name) <= factor.high, name
+    assert base.value("evasion.lat_accel_mps2") == 3.0

@@ -492,6 +492,8 @@ def sensitivity_command(
     executor: str = typer.Option("local", "--executor", help="local (this process, numba threads), processes (a process pool) or dask"),
     chunk_size: int | None = typer.Option(None, "--chunk-size", help="(case x configuration) runs per chunk [default 1000]"),
     restart: bool = typer.Option(False, "--restart", help="discard the results already in --out", metavar=""),
+    method: str | None = typer.Option(None, "--method", help="replace the study's method: oat, sobol or morris"),
+    samples: int | None = typer.Option(None, "--samples", help="replace the study's samples (sobol: N, a power of 2; morris: trajectories)"),
 ) -> None:
     """Sensitivity analysis: what each base configuration's shares depend on (docs/sensitivity.md)."""
     from .results import run_sensitivity
@@ -506,22 +508,26 @@ def sensitivity_command(
         raise PrecrashError(f"--executor must be local, processes or dask, not {executor!r}")
     check_output_folder(out)
     chosen = as_study(study)
+    if (method is not None or samples is not None) and chosen.sensitivity is not None:
+        chosen = chosen.with_sensitivity(method=method, samples=samples)
     try:
         results = run_sensitivity(chosen, out=out, workers=workers, executor=executor, scheduler=scheduler,
                                   chunk_size=chunk_size, restart=restart)
     except KeyboardInterrupt:
         typer.echo(f"interrupted; the finished chunks are kept in {out}: run the same command again to resume", err=True)
         raise typer.Exit(code=130) from None
+    sensitivity = results.run.study.sensitivity
+    assert sensitivity is not None  # run_sensitivity refuses a study without one
     manifest = results.run.manifest
     timings = manifest.get("timings", {})
     done = (f"{manifest['n_runs']:,} runs in {timings.get('simulate_s') or 0:.1f} s" if results.run.chunks_run
             else "already simulated (every stored file verified)")
-    typer.echo(f"{chosen.name}: {chosen.sensitivity.method}, {len(chosen.sensitivity.factor)} factors, "
+    typer.echo(f"{chosen.name}: {sensitivity.method}, {len(sensitivity.factor)} factors, "
                f"{len(results.plan.bases)} base configurations, {manifest['n_configurations']} configurations, {done}")
     for points in results.plan.bases:
         ranked = results.ranked(points.base.index)
         top = ranked[ranked["applies"]].head(3)
-        measure = MEASURE[chosen.sensitivity.method]
+        measure = MEASURE[sensitivity.method]
         words = ", ".join(f"{r.factor} ({getattr(r, measure):.2f})" for r in top.itertuples())
         typer.echo(f"  {points.base.label}: avoided {top['value'].iloc[0]:.1f} %; most: {words}")
     typer.echo(f"report: {out / 'report.html'}")

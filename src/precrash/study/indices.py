@@ -91,7 +91,7 @@ def _indices(sensitivity: Sensitivity, points: BasePoints, y: np.ndarray, base: 
     if np.ptp(np.append(y, base)) == 0:  # nothing moves this output: every index is 0
         return [dict.fromkeys(INDEX_COLUMNS[method], 0.0) for _ in sensitivity.factor]
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
+        warnings.simplefilter("ignore")  # SALib on outputs that some design columns leave constant
         if method == "sobol":
             return _sobol(sensitivity, y)
         return _morris(sensitivity, points.values, y)

@@ -311,6 +311,24 @@ class Study(_Strict):
         except ValidationError as error:
             raise ConfigurationError(f"{name} = {values!r}: {error.errors()[0]['msg']}") from None
 
+    def with_sensitivity(self, *, method: str | None = None, samples: int | None = None) -> Study:
+        """This study with its sensitivity analysis's method and/or samples replaced (one at a
+        time takes no samples: a method ``oat`` drops them), e.g. ``precrash sensitivity
+        assumptions --method oat``."""
+        data = self.resolved()
+        table = dict(data.get("sensitivity", {}))
+        if method is not None:
+            table["method"] = method
+            if method == "oat":
+                table.pop("samples", None)
+        if samples is not None:
+            table["samples"] = samples
+        data["sensitivity"] = table
+        try:
+            return Study.model_validate(data)
+        except ValidationError as error:
+            raise ConfigurationError(_explain(error)) from None
+
     # -- the resolved form ------------------------------------------------------------------
     def resolved(self) -> dict[str, Any]:
         """The study with every default filled in and every range written out as a list."""

@@ -18,8 +18,8 @@ import pandas as pd
 from ..errors import InputError, PrecrashError
 from ..systems.brakes import HEADLINE
 from .model import Study, study_from_dict
-from .store import MANIFEST, STUDY_FILE, ResultsStore, sort_outcomes
 from .plan import planned_configurations
+from .store import MANIFEST, STUDY_FILE, ResultsStore, sort_outcomes
 from .sweep import configurations_frame, swept_parameters
 
 #: Columns of the configurations table joined onto every run of the outcome table.

@@ -28,9 +28,9 @@ from .casespec import CASES, CaseSpec, fingerprint
 from .executors import DEFAULT_CHUNK_SIZE, Chunk, Job, cores, make_executor, one_thread, plan_chunks, warm_up
 from .guard import check_main_guard
 from .model import Study, as_study
+from .plan import planned_configurations
 from .results import StudyRun
 from .store import ResultsStore, sort_outcomes
-from .plan import planned_configurations
 from .sweep import configurations_frame, swept_parameters
 
 
