@@ -66,7 +66,7 @@ def test_sobol_a_setting_that_cannot_matter_has_total_index_0_and_one_that_decid
 def test_morris_ranks_the_deciding_setting_first_and_the_inert_ones_at_0(binding_store):
     results = run_sensitivity(study_from_dict(binding_study(binding_store, "morris", samples=12, levels=6)), workers=1, progress=False)
     rows = _rows(results)
-    assert rows["aeb.ttc_threshold_s"].mu_star > 50  # percentage points per second of threshold
+    assert rows["aeb.ttc_threshold_s"].mu_star > 50  # percentage points over 0.3 to 1.2 s (0 % to 100 % avoided)
     assert rows["causes.opp_accel_threshold_mps2"].mu_star == 0.0 and rows["v2x.range_m"].mu_star == 0.0
     assert rows["aeb.ttc_threshold_s"].rank == 1
     assert len(results.plan.bases[0].configs) == 12 * (3 + 1)

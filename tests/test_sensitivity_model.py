@@ -168,3 +168,24 @@ def test_the_assumptions_preset_ranges_each_open_setting_within_its_own_range():
         for name in factor.settings:
             assert factor.low <= base.value(name) <= factor.high, name
     assert base.value("evasion.lat_accel_mps2") == 3.0
+
+
+def test_the_designs_draw_each_distribution_within_its_bounds():
+    """SALib's Saltelli design scales each factor by its distribution: a normal cut at low and
+    high, a triangular with its mode, a uniform; Morris keeps to its grid of levels."""
+    from precrash.study.design import design_points
+    from precrash.study.sensitivity import Sensitivity
+
+    factors = [
+        {"settings": "aeb.ttc_threshold_s", "low": 0.5, "high": 2.5, "distribution": "normal", "mean": 1.25, "sd": 0.2},
+        {"settings": "aeb.delay_s", "low": 0.0, "high": 0.4, "distribution": "triangular", "mode": 0.1},
+        {"settings": "v2x.range_m", "low": 40.0, "high": 80.0},
+    ]
+    values, names = design_points(Sensitivity.model_validate({"method": "sobol", "samples": 256, "seed": 1, "factor": factors}))
+    assert values.shape == (256 * 5, 3) and names[0] == "sobol 1"
+    normal, triangular, uniform = values.T
+    assert normal.min() >= 0.5 and normal.max() <= 2.5 and abs(np.median(normal) - 1.25) < 0.03 and 0.15 < normal.std() < 0.25
+    assert triangular.min() >= 0.0 and triangular.max() <= 0.4 and abs(triangular.mean() - (0.0 + 0.4 + 0.1) / 3) < 0.01
+    assert uniform.min() >= 40.0 and uniform.max() <= 80.0 and abs(uniform.mean() - 60.0) < 1.0
+    morris, _ = design_points(Sensitivity.model_validate({"method": "morris", "samples": 6, "levels": 4, "factor": factors[2:]}))
+    assert morris.shape == (6 * 2, 1) and set(np.round(morris[:, 0], 6)) <= {40.0, 53.333333, 66.666667, 80.0}

@@ -31,7 +31,7 @@ from .html import Section, figure_html, frame_html
 _MEASURE_WORDS = {
     "oat": "swing = largest minus smallest avoided share of low, base and high [percentage points]",
     "sobol": "ST = total Sobol' index (share of the output's variance that involves the factor); S1 = first-order index",
-    "morris": "mu* = mean absolute elementary effect [percentage points per unit of the factor]; sigma = their spread",
+    "morris": "mu* = mean absolute elementary effect [percentage points over the factor's range low to high]; sigma = their spread",
 }
 #: Causes per table of the strongest factors of each cause share.
 TOP_FACTORS = 3
@@ -57,7 +57,7 @@ def ranked(indices: pd.DataFrame, method: str, config: int, output: str = "avoid
         elif method == "sobol":
             row |= {"ST": f"{r.ST:.3f} ± {r.ST_conf:.3f}", "S1": f"{r.S1:.3f} ± {r.S1_conf:.3f}"}
         else:
-            row |= {"mu* [pp/unit]": f"{r.mu_star:.2f} ± {r.mu_star_conf:.2f}", "mu": _fmt(r.mu), "sigma": _fmt(r.sigma)}
+            row |= {"mu* [pp]": f"{r.mu_star:.2f} ± {r.mu_star_conf:.2f}", "mu [pp]": _fmt(r.mu), "sigma [pp]": _fmt(r.sigma)}
         shown.append(row)
     return pd.DataFrame(shown)
 
@@ -174,7 +174,7 @@ def morris_chart(rows: pd.DataFrame, title: str):
     for r in rows.itertuples():
         if r.mu_star > 0 or r.sigma > 0:
             axes.annotate(r.factor, (r.mu_star, r.sigma), fontsize=7, xytext=(3, 3), textcoords="offset points")
-    axes.set_xlabel("mu* [percentage points per unit]")
+    axes.set_xlabel("mu* [percentage points over the factor's range]")
     axes.set_ylabel("sigma")
     axes.grid(alpha=0.3)
     axes.set_title(title, fontsize=10)

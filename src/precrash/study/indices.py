@@ -9,8 +9,10 @@ factor:
   (largest minus smallest of the three, percentage points) ranks the factors;
 - Sobol': first-order and total indices ``S1``, ``ST`` with their confidence half-widths
   (``SALib.analyze.sobol``, bootstrap); ``ST`` ranks;
-- Morris: ``mu``, ``mu_star`` (with its half-width) and ``sigma`` of the elementary effects, in
-  percentage points per unit of the factor (``SALib.analyze.morris``); ``mu_star`` ranks.
+- Morris: ``mu``, ``mu_star`` (with its half-width) and ``sigma`` of the elementary effects
+  (``SALib.analyze.morris``): the change of the share over one step of the grid divided by the
+  step as a fraction of the factor's range, i.e. percentage points over the whole range low to
+  high; ``mu_star`` ranks.
 
 An output that is the same at every point (variance 0: nothing moves it) has every index 0;
 the estimators are not called on it (Sobol's divide by the variance).
