@@ -7,7 +7,7 @@ import pytest
 import tomli_w
 
 from cli_support import run_cli
-from precrash import run_sensitivity, run_study
+from precrash import load_sensitivity, run_sensitivity, run_study
 from precrash.errors import InputError, PrecrashError
 from precrash.study.model import preset, study_from_dict
 from precrash.study.plan import plan_samples
@@ -129,6 +129,8 @@ def test_the_cli_runs_a_study_file_end_to_end(tmp_path, capsys):
     assert "## AEB 1R/1V" in markdown and "Not used by this system (every index 0): v2x.range_m." in markdown
     code, again, _ = run_cli(capsys, "sensitivity", str(path), "--out", str(out), "--workers", "1")
     assert code == 0 and "already simulated" in again
+    loaded = load_sensitivity(out)
+    assert loaded.indices.to_csv(index=False) == (out / "tables/sensitivity.csv").read_text()
 
 
 def test_the_cli_gives_one_line_for_a_bad_table(tmp_path, capsys):

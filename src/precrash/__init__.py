@@ -43,6 +43,7 @@ _API: dict[str, str] = {
     "load_results": ".results",
     "run_study": ".results",
     "run_sensitivity": ".results",
+    "load_sensitivity": ".results",
     "plot_case": ".report.case_plot",
 }
 
@@ -52,7 +53,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from .cases.sources import load_cases  # noqa: F401
     from .errors import ConfigurationError, InputError, PrecrashError  # noqa: F401
     from .report.case_plot import plot_case  # noqa: F401
-    from .results import StudyResults, load_results, run_sensitivity, run_study  # noqa: F401
+    from .results import StudyResults, load_results, load_sensitivity, run_sensitivity, run_study  # noqa: F401
     from .simulation import simulate  # noqa: F401
     from .study import Study, load_study  # noqa: F401
     from .systems.brakes import SYSTEMS, Configuration, configure  # noqa: F401

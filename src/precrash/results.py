@@ -263,3 +263,17 @@ def run_sensitivity(
             raise PrecrashError(disk_full_message(error, f"sensitivity results in {out}")) from None
         raise
     return SensitivityResults(run, plan, indices)
+
+
+def load_sensitivity(directory: str | Path) -> SensitivityResults:
+    """A sensitivity analysis read back from its folder (every recorded file verified first);
+    its indices are estimated again from the stored outcomes (the same as ``tables/sensitivity.csv``)."""
+    from .study.indices import sensitivity_indices
+    from .study.plan import plan_samples
+
+    runs, study, manifest, configurations = read_run(directory)
+    if study.sensitivity is None:
+        raise PrecrashError(f"{directory}: a study without a [sensitivity] table; read it with load_results")
+    plan = plan_samples(study)
+    run = StudyRun(runs, study, manifest, directory, configurations=configurations)
+    return SensitivityResults(run, plan, sensitivity_indices(plan, study.sensitivity, runs))
