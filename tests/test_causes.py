@@ -30,7 +30,7 @@ def drifting_ego():
 # name: (case, simulate options, expected label, flags that must be set)
 CONSTRUCTED = {
     "Detection": (lambda: crossing_case("hidden", 40, 30, obstruction="building", obstruction_gap_m=2.5), dict(system="aeb"), "Det", {"flag_aeb_det"}),
-    "TTE": (lambda: crossing_case("fast", 60, 30), dict(system="aeb"), "TTE", {"flag_aeb_tte"}),
+    "TTE": (lambda: crossing_case("fast", 60, 30), dict(system="aeb", evade_lat_accel_mps2=6.0), "TTE", {"flag_aeb_tte"}),
     "TTC": (lambda: crossing_case("fast", 60, 30), dict(system="v2x", v2x_ttc_s=1.25), "TTC", {"flag_pb_ttc"}),
     "Ego acceleration": (lambda: crossing_case("pulling-out", 40, 30, ego_accel_mps2=2.0, ego_accel_duration_s=3.0), dict(system="two-stage"), "Ego a x2", {"flag_aeb_ego_a", "flag_pb_ego_a"}),
     "Friction": (lambda: crossing_case("icy", 40, 30, mu=0.3), dict(system="aeb", tte=False), "Fri", {"flag_aeb_fri"}),
