@@ -55,6 +55,7 @@ from ..injury.risk import RiskSlot
 from ..systems import parameters as settings
 from ..systems.brakes import system_name
 from ..systems.sensors import sensor_set_name
+from .sensitivity import Sensitivity
 
 #: Decimal places kept for range values (so that 0.1 + 0.2 is 0.3).
 _RANGE_DECIMALS = 10
@@ -316,6 +317,9 @@ class Study(_Strict):
     #: not named keep the registry's order. The same for every configuration.
     injury: dict[str, str] = Field(default_factory=dict)
     sweep: list[Sweep] = Field(min_length=1)
+    #: A sensitivity analysis over the sweeps' configurations (:mod:`precrash.study.sensitivity`);
+    #: such a study runs with ``precrash sensitivity``.
+    sensitivity: Sensitivity | None = None
 
     @field_validator("parameters", mode="before")
     @classmethod
@@ -336,6 +340,17 @@ class Study(_Strict):
         doubled = sorted({label for label in labels if labels.count(label) > 1})
         if doubled:
             raise ValueError(f"sweep label {', '.join(map(repr, doubled))} is used more than once")
+        if self.sensitivity is not None:
+            factors = self.sensitivity.settings_of()
+            for sweep in self.sweep:
+                swept = sorted(factors & set(sweep.parameters))
+                if swept:
+                    raise ValueError(f"sensitivity: {', '.join(swept)} is swept by sweep {sweep.label!r}; "
+                                     "a factor ranges a setting that the sweeps leave alone")
+            points = configurations * (1 + self.sensitivity.n_points())
+            if points > MAX_CONFIGURATIONS:
+                raise ValueError(f"sensitivity: {configurations} base configurations x {self.sensitivity.n_points()} points "
+                                 f"make up to {points:.3g} configurations, more than {MAX_CONFIGURATIONS}; use fewer samples or factors")
         return self
 
     def with_axis(self, name: str, values: list[Any]) -> Study:
@@ -349,6 +364,24 @@ class Study(_Strict):
             return Study.model_validate(data)
         except ValidationError as error:
             raise ConfigurationError(f"{name} = {values!r}: {error.errors()[0]['msg']}") from None
+
+    def with_sensitivity(self, *, method: str | None = None, samples: int | None = None) -> Study:
+        """This study with its sensitivity analysis's method and/or samples replaced (one at a
+        time takes no samples: a method ``oat`` drops them), e.g. ``precrash sensitivity
+        assumptions --method oat``."""
+        data = self.resolved()
+        table = dict(data.get("sensitivity", {}))
+        if method is not None:
+            table["method"] = method
+            if method == "oat":
+                table.pop("samples", None)
+        if samples is not None:
+            table["samples"] = samples
+        data["sensitivity"] = table
+        try:
+            return Study.model_validate(data)
+        except ValidationError as error:
+            raise ConfigurationError(_explain(error)) from None
 
     # -- the resolved form ------------------------------------------------------------------
     def resolved(self) -> dict[str, Any]:
@@ -365,7 +398,10 @@ class Study(_Strict):
             out["parameters"] = dict(self.parameters)
         if self.injury:  # likewise: the risk columns of the runs depend on it
             out["injury"] = dict(self.injury)
-        return {**out, "sweep": sweeps}
+        out["sweep"] = sweeps
+        if self.sensitivity is not None:  # likewise
+            out["sensitivity"] = self.sensitivity.model_dump(exclude_none=True)
+        return out
 
     def to_toml(self) -> str:
         """The resolved study as TOML (loads back to an equal study)."""
