@@ -19,7 +19,8 @@ result. The table counts per category:
   the reference engine for in-range settings; the cases read against those of the unmutated
   source for mapping files that still load);
 - **traceback**: a Python traceback, an exit code other than 0 and 2, an error message of
-  several lines or longer than 2,500 characters, or a raw control character in the output;
+  several lines or longer than 2,500 characters, a raw control character in the output, or a
+  Python warning (numpy's, matplotlib's) printed;
 - **hang**: the 30 s alarm fired;
 - **over 2 GB**: a MemoryError, or a peak resident memory (``ru_maxrss``) over 2 GB;
 - **silent**: an input that must be refused (a value outside its range, an output that cannot
@@ -39,6 +40,7 @@ import json
 import math
 import os
 import random
+import re
 import resource
 import shutil
 import signal
@@ -513,7 +515,8 @@ def run_one(item: Input, folder: Path) -> dict:
         return verdict
     errors = [line for line in stderr.splitlines() if line.startswith(("error:", "Error:"))]
     raw_control = any(ch in stdout + stderr for ch in "\x1b\x07\x9b\x00")
-    if "Traceback" in stderr or code not in (0, 2) or raw_control or any(len(line) > MAX_ERROR_CHARS for line in errors) or \
+    noise = re.search(r"\w+Warning: ", stderr)  # a Python warning (numpy, matplotlib) printed with its source line
+    if "Traceback" in stderr or code not in (0, 2) or raw_control or noise or any(len(line) > MAX_ERROR_CHARS for line in errors) or \
             (code == 2 and len(errors) != 1 and not stderr.lstrip().startswith("Usage:")):
         verdict["traceback"], verdict["why"] = 1, f"exit {code}: {stderr.strip()[-300:]!r}"
         return verdict
