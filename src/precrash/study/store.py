@@ -18,7 +18,10 @@ whatever moment a run dies at (a kill, a full disk), the ledger never vouches fo
 not what it says; the next run verifies the hashes and redoes only what is missing or damaged.
 ``manifest.json`` is written before anything else, so a folder without one holds nothing of
 value. A second run on a folder whose lock is held is refused in one line; ``restart`` takes the
-lock first, so it never removes files from under a live run.
+lock first, so it never removes files from under a live run. A run that finds ``manifest.json``
+damaged rebuilds it from what it still says (its identity and the hash of each outcome part):
+the parts whose files have their hash are kept, the rest is made again; only a manifest whose
+identity cannot be read back needs ``restart``.
 """
 
 from __future__ import annotations
