@@ -13,7 +13,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "precrash"
 #: The layers, bottom first (docs/architecture.md); a module may import its own layer and those below.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("base", ("precrash.errors", "precrash.vocabulary", "precrash.version", "precrash.schema",
-              "precrash.geometry", "precrash.progress", "precrash.parallel", "precrash.figure_files", "precrash.agg_text", "precrash._version", "precrash.files")),
+              "precrash.geometry", "precrash.progress", "precrash.parallel", "precrash.figure_files", "precrash.agg_text", "precrash._version", "precrash.files",
+              "precrash.limits", "precrash.printable")),
     ("cases", ("precrash.cases",)),
     ("systems", ("precrash.systems",)),
     ("engine", ("precrash.engine",)),
