@@ -293,4 +293,4 @@ def test_a_bad_variation_rejects_only_itself(tmp_path):
     cases, rejected = read_pcm(folder)
     assert [c.case_id for c in cases] == CASE_IDS
     assert [r.case_id for r in rejected] == ["9000001-v2"]
-    assert f"column POSX, row {len(rows) + 11}: '?' is not a finite number" in rejected[0].reason
+    assert f"column POSX, row {len(rows) + 11} (line {len(rows) + 12}): '?' is not a finite number" in rejected[0].reason
