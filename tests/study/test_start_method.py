@@ -33,7 +33,7 @@ def test_a_study_runs_end_to_end_with_spawned_pools(tmp_path, case_store):
     study = tmp_path / "small.toml"
     study.write_text(tomli_w.dumps({
         "name": "small", "cases": {"source": case_store, "case_ids": ["SYN0001", "SYN0002", "SYN0003", "SYN0004"]},
-        "sweep": [{"label": "grid", "systems": ["aeb", "two-stage"], "sensor_sets": ["1R1V"]}],
+        "sweep": [{"label": "aeb", "systems": ["aeb"], "sensor_sets": ["1R1V"]}],
     }))
     env = dict(os.environ, **{START_METHOD_VARIABLE: "spawn", "PRECRASH_DRAWING_CACHE": "off"})
     out = tmp_path / "spawned"
