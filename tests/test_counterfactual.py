@@ -183,7 +183,8 @@ def test_why_shows_the_rules_and_the_counterfactual(known_outcomes):
 
 
 def test_tables_and_figure_of_the_constructed_crashes(known_outcomes):
-    from precrash.report.counterfactual import counterfactual_tables, saved_chart, saved_chart_data
+    from precrash.report.counterfactual import counterfactual_tables, saved_chart_data
+    from precrash.report.figures import saved_chart
 
     _, config, outcomes = known_outcomes
     frame = outcomes.reset_index()

@@ -175,29 +175,3 @@ def saved_chart_data(outcomes: pd.DataFrame) -> pd.DataFrame | None:
     frame = table.frame[table.frame["column"].isin(list(REMOVAL_LABELS.values()))]
     return frame[["row", "column", "pct", "lo_pct", "hi_pct"]].reset_index(drop=True)
 
-
-def saved_chart(data: pd.DataFrame):
-    """Horizontal bars: per removal, the share of each configuration's crashes it saves, with 95 % intervals."""
-    from ..figure_files import new_figure
-    from .figures import CURVE_COLOURS
-
-    removals = list(REMOVAL_LABELS.values())
-    configs = list(dict.fromkeys(data["row"]))
-    figure = new_figure(figsize=(7.5, 1.4 + 0.18 * len(removals) * max(1, len(configs))), layout="constrained")
-    axes = figure.subplots()
-    height = 0.8 / max(1, len(configs))
-    y = np.arange(len(removals))
-    for i, config in enumerate(configs):
-        cells = data[data["row"] == config].set_index("column").reindex(removals)
-        pct = cells["pct"].to_numpy(dtype=float)
-        errors = np.vstack([pct - cells["lo_pct"].to_numpy(dtype=float), cells["hi_pct"].to_numpy(dtype=float) - pct])
-        axes.barh(y + (i - (len(configs) - 1) / 2) * height, pct, height=height, xerr=errors, capsize=2,
-                  color=CURVE_COLOURS[i % len(CURVE_COLOURS)], label=config, error_kw={"linewidth": 0.8})
-    axes.set_yticks(y, removals, fontsize=8)
-    axes.invert_yaxis()
-    axes.set_xlabel("Crashes avoided with the cause removed [% of the configuration's crashes]")
-    axes.set_xlim(0, 100)
-    axes.grid(axis="x", alpha=0.3)
-    axes.legend(fontsize=7, loc="upper right")
-    axes.set_title("Counterfactual causes: one cause removed at a time", fontsize=9, y=1.0)
-    return figure

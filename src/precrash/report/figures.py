@@ -13,6 +13,8 @@
 - :func:`impact_speed`: cumulative distribution of the ego impact speed without a system (the
   recorded speed at first contact) and with each system (avoided crashes at 0 km/h); curves that
   coincide stay visible through line styles and widths.
+- :func:`saved_chart`: the counterfactual causes (docs/causes.md): per removal, the share of each
+  configuration's crashes it saves, with 95 % intervals.
 
 Figures are built on :class:`matplotlib.figure.Figure` directly (no pyplot state), so they can
 be drawn from any thread or process.
@@ -43,7 +45,7 @@ from ..vocabulary import (
     SYSTEM_LABELS,
     cause_label,
 )
-from .counterfactual import saved_chart, saved_chart_data
+from .counterfactual import REMOVAL_LABELS, saved_chart_data
 from .tables import CAUSE_COLUMNS, OTHER, STAGE_OF, TTC, TWO_STAGE_PAIRS, cause_labels, configurations
 
 if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn (figure_files.new_figure)
@@ -306,6 +308,30 @@ def impact_speed(outcomes: pd.DataFrame) -> Figure:
         axes.legend(fontsize=7, loc="lower right")
     axes_list[0].set_ylabel("Cases with impact speed ≤ v [%]")
     axes_list[0].set_ylim(0, 101)
+    return figure
+
+
+def saved_chart(data: pd.DataFrame) -> Figure:
+    """Horizontal bars: per removal, the share of each configuration's crashes it saves, with 95 % intervals."""
+    removals = list(REMOVAL_LABELS.values())
+    configs = list(dict.fromkeys(data["row"]))
+    figure = new_figure(figsize=(7.5, 1.4 + 0.18 * len(removals) * max(1, len(configs))), layout="constrained")
+    axes = figure.subplots()
+    height = 0.8 / max(1, len(configs))
+    y = np.arange(len(removals))
+    for i, config in enumerate(configs):
+        cells = data[data["row"] == config].set_index("column").reindex(removals)
+        pct = cells["pct"].to_numpy(dtype=float)
+        errors = np.vstack([pct - cells["lo_pct"].to_numpy(dtype=float), cells["hi_pct"].to_numpy(dtype=float) - pct])
+        axes.barh(y + (i - (len(configs) - 1) / 2) * height, pct, height=height, xerr=errors, capsize=2,
+                  color=CURVE_COLOURS[i % len(CURVE_COLOURS)], label=config, error_kw={"linewidth": 0.8})
+    axes.set_yticks(y, removals, fontsize=8)
+    axes.invert_yaxis()
+    axes.set_xlabel("Crashes avoided with the cause removed [% of the configuration's crashes]")
+    axes.set_xlim(0, 100)
+    axes.grid(axis="x", alpha=0.3)
+    axes.legend(fontsize=7, loc="upper right")
+    axes.set_title("Counterfactual causes: one cause removed at a time", fontsize=9, y=1.0)
     return figure
 
 
