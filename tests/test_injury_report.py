@@ -17,6 +17,7 @@ from precrash.report.benefit import (
     masses_note,
     write_benefit,
 )
+from precrash.report.tables import rounded
 from precrash.study.model import study_from_dict
 
 IDS = [f"SYN{i:04d}" for i in range(1, 61)]
@@ -103,7 +104,9 @@ def test_the_files_and_the_section_say_which_case_set(with_none, tmp_path):
     table = pd.read_csv(tmp_path / "benefit" / "benefit.csv")
     parquet = pd.read_parquet(tmp_path / "benefit" / "benefit.parquet")
     assert list(parquet.columns) == list(table.columns) and len(parquet) == len(table) == 18
-    np.testing.assert_allclose(parquet["spared"].to_numpy(float), table["spared"].to_numpy(float), rtol=1e-12)
+    # the Parquet file keeps full precision; the CSV file holds each number to what it means
+    np.testing.assert_array_equal(rounded(parquet)["spared"].to_numpy(float), table["spared"].to_numpy(float))
+    assert not np.array_equal(parquet["spared"].to_numpy(float), table["spared"].to_numpy(float), equal_nan=True)
     assert table["system"].iloc[0] == "none" and table["spared"].iloc[0] == 0
     assert (parquet["case_set"] == DEFAULT_SET).all()
     markdown = (tmp_path / "benefit" / "benefit.md").read_text(encoding="utf-8")

@@ -48,10 +48,15 @@ def keywords(settings) -> dict:
     return {SETTINGS[name].keyword: value for name, value in settings}
 
 
-def stated(planned) -> dict:
-    """What a configuration's label and variant say: its sweep's settings that apply (a study's
-    own ``parameters`` are in no label, so a preset that held one would fail the comparison)."""
-    return keywords(planned.parameters)
+#: The only settings a preset may hold in its study-wide ``parameters`` (which no label shows):
+#: options that add columns to every run and change no outcome of the model.
+STUDY_WIDE_OPTIONS = {"causes.counterfactual"}
+
+
+def stated(planned, study) -> dict:
+    """What a configuration's label and variant say (its sweep's settings that apply), and the
+    study-wide options of :data:`STUDY_WIDE_OPTIONS`."""
+    return keywords(planned.parameters) | keywords(study.parameters.items())
 
 
 def assert_preset_rows(study, runs: pd.DataFrame, cases) -> int:
@@ -60,7 +65,7 @@ def assert_preset_rows(study, runs: pd.DataFrame, cases) -> int:
     planned = plan_configurations(study)
     assert planned and sorted(runs["config"].unique()) == [p.index for p in planned]
     for p in planned:
-        asked = stated(p)
+        asked = stated(p, study)
         assert configure(p.system, p.sensor_set, **asked) == p.configuration, p.label
         mine = precrash.simulate(cases, p.system, p.sensor_set, progress=False, **asked)
         theirs = runs[runs["config"] == p.index].sort_values("case_index")
@@ -85,6 +90,7 @@ def test_every_paper_configuration_is_what_simulate_gives_on_the_default_set(pap
 def test_every_configuration_of_the_other_presets_is_what_simulate_gives(name):
     study = preset(name)
     data = study.resolved()
+    data.pop("sensitivity", None)  # a sensitivity preset: its sweeps are the base configurations its design varies
     data["cases"]["case_ids"] = [f"SYN{i:04d}" for i in range(1, OTHER_PRESET_CASES + 1)] if study.cases.source == "default" else None
     small = study_from_dict(data)
     cases = precrash.load_cases(small.cases.source, paper_filter=small.cases.paper_filter, case_ids=small.cases.case_ids)
@@ -99,6 +105,7 @@ def test_every_configuration_of_the_other_presets_is_what_simulate_gives(name):
 def test_a_preset_states_no_default(name):
     """A preset holds what it sweeps or changes on purpose: no single value that is the default."""
     study = preset(name)
+    assert set(study.parameters) <= STUDY_WIDE_OPTIONS, "a model setting of every configuration belongs in a sweep, where labels show it"
     restated = [n for n, v in study.parameters.items() if v == SETTINGS[n].default]
     for sweep in study.sweep:
         restated += [f"{sweep.label}: {n}" for n, v in sweep.parameters.items() if not isinstance(v, list) and v == SETTINGS[n].default]
