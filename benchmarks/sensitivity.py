@@ -8,10 +8,13 @@ with Saltelli's N = ``--samples``, on the first ``--cases`` cases of the default
 a warm-up that loads numba's compiled kernel, on numba's threads, one per core:
 
 - ``sensitivity``: ``precrash.run_sensitivity`` in memory: planning, simulating through the
-  study runner and executor, and the indices (SALib);
+  study runner and executor (chunks of every sample x a block of cases,
+  :func:`~precrash.study.executors.plan_case_chunks`, the kernel called case-major), and the
+  indices (SALib);
 - ``study machinery``: the same configurations through the study's threaded executor alone
-  (:class:`~precrash.study.executors.ThreadedExecutor` over :func:`~precrash.study.executors.plan_chunks`),
-  as ``precrash run`` simulates a study of as many configurations;
+  (:class:`~precrash.study.executors.ThreadedExecutor` over :func:`~precrash.study.executors.plan_chunks`,
+  the kernel called configuration-major), as ``precrash run`` simulates a study of as many
+  configurations;
 - ``one call``: ``precrash.simulation.simulate_configurations`` on every configuration at once.
 
 It also counts the kernel's calls (``engine.kernel.run_kernel``) of the sensitivity run: pairs

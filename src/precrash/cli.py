@@ -490,7 +490,7 @@ def sensitivity_command(
     workers: int | None = typer.Option(None, "--workers", help="threads (local), processes, or Dask workers of a local cluster (default: all cores)"),
     scheduler: str | None = typer.Option(None, "--scheduler", help="address of a running Dask scheduler, e.g. tcp://host:8786"),
     executor: str = typer.Option("local", "--executor", help="local (this process, numba threads), processes (a process pool) or dask"),
-    chunk_size: int | None = typer.Option(None, "--chunk-size", help="(case x configuration) runs per chunk [default 1000]"),
+    chunk_size: int | None = typer.Option(None, "--chunk-size", help="(case x configuration) runs per chunk: every sample x whole cases [default 100000]"),
     restart: bool = typer.Option(False, "--restart", help="discard the results already in --out", metavar=""),
     method: str | None = typer.Option(None, "--method", help="replace the study's method: oat, sobol or morris"),
     samples: int | None = typer.Option(None, "--samples", help="replace the study's samples (sobol: N, a power of 2; morris: trajectories)"),

@@ -231,7 +231,9 @@ def run_sensitivity(
     (:func:`precrash.study.runner.simulate_study`): resumable in ``out``, on every executor, the
     same rows whatever the executor and chunking. With ``out``, writes ``tables/sensitivity.md``,
     ``.csv``, ``tables/sensitivity_points.csv``, ``figures/sensitivity-*`` and ``report.html``.
-    The arguments are those of :func:`run_study`.
+    The arguments are those of :func:`run_study`, except ``chunk_size``: a chunk is every
+    configuration x whole cases, about ``chunk_size`` runs (default 100,000), so that the samples
+    of a case run in one kernel call.
     """
     from .report.sensitivity_writer import write_sensitivity
     from .study.indices import sensitivity_indices

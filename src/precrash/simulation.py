@@ -60,15 +60,31 @@ def _summary_columns() -> list[str]:
     return [f"{stage}_{name}" for stage in STAGE_NAMES for name in SUMMARY_FIELDS]
 
 
-def _kernel_rows(cases: CaseSet, configs: Sequence[Configuration], show_progress) -> np.ndarray:
-    n_pairs = len(cases) * len(configs)
-    pair_config, pair_case = np.divmod(np.arange(n_pairs, dtype=np.int64), len(cases))
+def _kernel_rows(cases: CaseSet, configs: Sequence[Configuration], show_progress, case_major: bool = False) -> np.ndarray:
+    """The engine's rows of every (configuration, case) pair, configuration-major.
+
+    The kernel gets :data:`CHUNK_PAIRS` pairs a call, configuration-major; with ``case_major``
+    each call holds whole cases with every configuration (``CHUNK_PAIRS // len(configs)`` cases,
+    at least one), so that all the samples of one case run in one call. Each pair is simulated
+    on its own, so the rows are the same either way."""
+    n_cases, n_configs = len(cases), len(configs)
+    n_pairs = n_cases * n_configs
+    if case_major:
+        pair_case, pair_config = np.divmod(np.arange(n_pairs, dtype=np.int64), n_configs)
+        step = max(1, CHUNK_PAIRS // n_configs) * n_configs
+    else:
+        pair_config, pair_case = np.divmod(np.arange(n_pairs, dtype=np.int64), n_cases)
+        step = CHUNK_PAIRS
     out = np.empty((n_pairs, N_OUT))
     with progress_bar(n_pairs, "simulating", unit="runs", enabled=show_progress) as bar:
-        for start in range(0, n_pairs, CHUNK_PAIRS):
-            stop = min(start + CHUNK_PAIRS, n_pairs)
+        for start in range(0, n_pairs, step):
+            stop = min(start + step, n_pairs)
             out[start:stop] = K.run_kernel(cases, list(configs), pair_case[start:stop], pair_config[start:stop])
             bar.advance(stop - start)
+    if case_major:  # back to configuration-major rows
+        rows = np.empty_like(out)
+        rows[pair_config * n_cases + pair_case] = out
+        return rows
     return out
 
 
@@ -89,8 +105,12 @@ def simulate_configurations(
     engine: str = "kernel",
     progress: bool | None = None,
     causes: bool = True,
+    case_major: bool = False,
 ) -> pd.DataFrame:
-    """Simulate every case with every configuration; one row per (configuration, case)."""
+    """Simulate every case with every configuration; one row per (configuration, case).
+
+    ``case_major``: the kernel runs every configuration of a case in one call (a sensitivity
+    study's samples); the rows are the same."""
     configs = list(configs)
     if not configs:
         raise ValueError("no configuration to simulate")
@@ -99,7 +119,7 @@ def simulate_configurations(
         raise ValueError("all configurations of one run must share plant.dt_s")
     cases = as_caseset(cases, dt)
     if engine == "kernel":
-        raw = _kernel_rows(cases, configs, progress)
+        raw = _kernel_rows(cases, configs, progress, case_major)
     elif engine == "reference":
         raw = _reference_rows(cases, configs, progress)
     else:

@@ -45,6 +45,9 @@ from .casespec import CASES, CaseSpec
 #: Default (case x configuration) runs per chunk: large enough to keep the kernel busy, small
 #: enough for a smooth progress bar and little lost work when a run is interrupted.
 DEFAULT_CHUNK_SIZE = 1000
+#: Default runs per chunk of a sensitivity study (:func:`plan_case_chunks`): each chunk builds
+#: its outcome table once per configuration (a few ms each), so it holds many cases.
+DEFAULT_SENSITIVITY_CHUNK_SIZE = 100_000
 
 # numba's default threading layer (workqueue) must not be entered by two threads at once; a
 # threaded Dask worker runs its tasks one after the other through this lock.
@@ -86,6 +89,21 @@ def plan_chunks(n_cases: int, n_configs: int, chunk_size: int = DEFAULT_CHUNK_SI
     return chunks
 
 
+def plan_case_chunks(n_cases: int, n_configs: int, chunk_size: int = DEFAULT_SENSITIVITY_CHUNK_SIZE) -> list[Chunk]:
+    """Tile configurations x cases into chunks of every configuration x a block of
+    ``max(1, chunk_size // n_configs)`` consecutive cases (a sensitivity study: the samples of a
+    case run in one chunk, and so in one kernel call). The outcome table of a chunk is built per
+    configuration, so its case blocks are kept large: its default is
+    :data:`DEFAULT_SENSITIVITY_CHUNK_SIZE` runs."""
+    if chunk_size < 1:
+        raise ConfigurationError(f"chunk size must be at least 1, got {chunk_size}")
+    if n_cases == 0 or n_configs == 0:
+        return []
+    block = max(1, chunk_size // n_configs)
+    configs = tuple(range(n_configs))
+    return [Chunk(k, configs, start, min(start + block, n_cases)) for k, start in enumerate(range(0, n_cases, block))]
+
+
 @dataclass(frozen=True)
 class Job:
     """What a worker needs besides the chunk: the case set and the configurations."""
@@ -93,6 +111,8 @@ class Job:
     cases: CaseSpec
     fingerprint: str
     configurations: tuple[Configuration, ...]
+    #: the kernel runs every configuration of a case in one call (a sensitivity study's samples)
+    case_major: bool = False
 
 
 def compute_block(job: Job, configs: Sequence[int], case_start: int, case_stop: int) -> pd.DataFrame:
@@ -102,7 +122,7 @@ def compute_block(job: Job, configs: Sequence[int], case_start: int, case_stop: 
     cases = CASES.block(job.cases, job.fingerprint, case_start, case_stop)
     chosen = [job.configurations[c] for c in configs]
     with _ENGINE_LOCK:
-        frame = simulate_configurations(cases, chosen, progress=False)
+        frame = simulate_configurations(cases, chosen, progress=False, case_major=job.case_major)
     frame["config"] = np.asarray(configs, dtype=np.int64)[frame["config"].to_numpy()]  # the study's index
     frame.insert(frame.columns.get_loc("config") + 1, "case_index",
                  np.tile(np.arange(case_start, case_stop, dtype=np.int64), len(chosen)))

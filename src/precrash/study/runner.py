@@ -25,7 +25,8 @@ from ..progress import progress_bar
 from ..schema import conform
 from ..version import __version__
 from .casespec import CASES, CaseSpec, fingerprint
-from .executors import DEFAULT_CHUNK_SIZE, Chunk, Job, cores, make_executor, one_thread, plan_chunks, warm_up
+from .executors import (DEFAULT_CHUNK_SIZE, DEFAULT_SENSITIVITY_CHUNK_SIZE, Chunk, Job, cores, make_executor, one_thread,
+                        plan_case_chunks, plan_chunks, warm_up)
 from .guard import check_main_guard
 from .model import Study, as_study
 from .plan import planned_configurations
@@ -47,7 +48,7 @@ def _now() -> str:
     return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
 
 
-def _chunk_size(previous: dict | None, requested: int | None) -> int:
+def _chunk_size(previous: dict | None, requested: int | None, default: int = DEFAULT_CHUNK_SIZE) -> int:
     if previous is not None:
         stored = int(previous["chunk_size"])
         if requested is not None and requested != stored:
@@ -56,7 +57,7 @@ def _chunk_size(previous: dict | None, requested: int | None) -> int:
                 "(or leave it out), or pass --restart"
             )
         return stored
-    return int(requested or DEFAULT_CHUNK_SIZE)
+    return int(requested or default)
 
 
 def _runs_per_s(runs: int, seconds: float) -> float | None:
@@ -123,8 +124,10 @@ def simulate_study(
     CASES.prime(spec, cases, cases_fingerprint)
 
     previous = store.read_manifest() if store is not None else None
-    size = _chunk_size(previous, chunk_size)
-    chunks = plan_chunks(len(cases), len(planned), size)
+    # a sensitivity study's chunks hold every sample of their cases, so that one kernel call runs them
+    by_case = study.sensitivity is not None
+    size = _chunk_size(previous, chunk_size, DEFAULT_SENSITIVITY_CHUNK_SIZE if by_case else DEFAULT_CHUNK_SIZE)
+    chunks = (plan_case_chunks if by_case else plan_chunks)(len(cases), len(planned), size)
     identity = {
         "study_hash": study.study_hash(),
         "cases_fingerprint": cases_fingerprint,
@@ -161,7 +164,7 @@ def simulate_study(
     simulating = time.perf_counter()
     runs_done = sum(c.n_runs for c in chunks if c.index in done)
     description = f"{len(cases)} cases x {len(planned)} configurations"
-    job = Job(spec, cases_fingerprint, tuple(p.configuration for p in planned))
+    job = Job(spec, cases_fingerprint, tuple(p.configuration for p in planned), case_major=by_case)
     if compiling is not None and todo:
         compiling.finish(cases)
     elif compiling is not None:
