@@ -25,8 +25,18 @@ from ..progress import progress_bar
 from ..schema import conform
 from ..version import __version__
 from .casespec import CASES, CaseSpec, fingerprint
-from .executors import (DEFAULT_CHUNK_SIZE, DEFAULT_SENSITIVITY_CHUNK_SIZE, Chunk, Job, cores, make_executor, one_thread,
-                        plan_case_chunks, plan_chunks, warm_up)
+from .executors import (
+    DEFAULT_CHUNK_SIZE,
+    DEFAULT_SENSITIVITY_CHUNK_SIZE,
+    Chunk,
+    Job,
+    cores,
+    make_executor,
+    one_thread,
+    plan_case_chunks,
+    plan_chunks,
+    warm_up,
+)
 from .guard import check_main_guard
 from .model import Study, as_study
 from .plan import planned_configurations
