@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from precrash import run_sensitivity
+from precrash import run_sensitivity, simulation
 from precrash.cases.sources import default_cases
 from precrash.engine import kernel
 from precrash.simulation import simulate_configurations
@@ -29,7 +29,9 @@ STUDY = {
 
 @pytest.fixture
 def kernel_calls(monkeypatch):
-    """The case ids and configuration indices of every kernel call."""
+    """The case ids and configuration indices of every kernel call, at most 30 pairs a call (not
+    4096), so that a chunk's pairs take several calls."""
+    monkeypatch.setattr(simulation, "CHUNK_PAIRS", 30)
     calls: list[tuple[np.ndarray, np.ndarray]] = []
     original = kernel.run_kernel
 
@@ -41,7 +43,15 @@ def kernel_calls(monkeypatch):
     return calls
 
 
-@pytest.mark.parametrize("workers, chunk_size", [(1, 30), (2, None)])
+def calls_per_case(calls) -> dict[str, set[int]]:
+    spread: dict[str, set[int]] = {}
+    for k, (case_ids, _) in enumerate(calls):
+        for case_id in case_ids:
+            spread.setdefault(str(case_id), set()).add(k)
+    return spread
+
+
+@pytest.mark.parametrize("workers, chunk_size", [(1, 60), (2, None)])
 def test_the_samples_of_one_case_run_in_one_kernel_call(kernel_calls, workers, chunk_size):
     study = study_from_dict(STUDY)
     n_configs = len(plan_samples(study).planned)
@@ -62,11 +72,14 @@ def test_case_major_kernel_calls_give_the_rows_of_configuration_major_ones(kerne
     configs = [p.configuration for p in plan_samples(study_from_dict(STUDY)).planned]
     chosen = default_cases()[: len(CASE_IDS)]
     plain = simulate_configurations(chosen, configs, progress=False)
-    plain_calls = len(kernel_calls)
+    plain_calls = list(kernel_calls)
+    kernel_calls.clear()
     by_case = simulate_configurations(chosen, configs, progress=False, case_major=True)
     pd.testing.assert_frame_equal(by_case, plain)
-    assert plain_calls == 1 and len(kernel_calls) == 2  # 144 pairs: one call each way
-    assert list(kernel_calls[1][1][: len(configs)]) == list(range(len(configs)))  # the first case's samples first
+    n_pairs = len(CASE_IDS) * len(configs)
+    assert len(plain_calls) == -(-n_pairs // 30) and max(map(len, calls_per_case(plain_calls).values())) > 1
+    assert len(kernel_calls) == -(-len(CASE_IDS) // (30 // len(configs)))  # whole cases a call
+    assert all(len(calls) == 1 for calls in calls_per_case(kernel_calls).values())
 
 
 def test_case_chunks_tile_every_run_once_and_keep_whole_cases():
