@@ -11,11 +11,12 @@ A case-step is one 10 ms step of one (case, configuration) pair, counted until t
   has that entry point) and its ``precrash.simulate``, each with the ratio of this version to it
   on one and on two threads. ``precrash.simulate`` also makes the outcome table (causes, and
   since issue 16 the injury columns), so its ratio mixes the engine with the table work;
-- per prediction model (``--models``, all five by default) and system: the kernel on one thread
-  and the reference on ``--sampled-reference-cases`` cases, and their ratio (``cv`` is the
-  paper's model, measured above against the previous version).
+- per prediction model (``--models``, all five by default) and system: the kernel on one thread,
+  its case-steps per second as a share of ``cv``'s, the previous version's kernel on the same
+  model (best of 3, in a subprocess), and the reference on ``--sampled-reference-cases`` cases.
+  ``--models-only`` skips the rest.
 
-Usage: ``python benchmarks/engine.py [--source default] [--baseline REV] [--reference-cases 40]``
+Usage: ``python benchmarks/engine.py [--source default] [--baseline REV] [--reference-cases 40] [--models ca ctrv] [--models-only]``
 """
 
 from __future__ import annotations
@@ -64,6 +65,30 @@ except (ImportError, TypeError, AttributeError):
     pass
 print(json.dumps(result))
 """
+
+# The previous version's kernel on one prediction model (one thread).
+_MODEL_BASELINE_SCRIPT = r"""
+import json, sys, time
+import numba, numpy as np, precrash
+from precrash.engine.kernel import run_kernel
+from precrash.systems.brakes import configure
+source, systems, model = sys.argv[1], sys.argv[2].split(","), sys.argv[3]
+numba.set_num_threads(1)
+cases = precrash.load_cases(source)
+pairs, zeros = np.arange(len(cases), dtype=np.int64), np.zeros(len(cases), dtype=np.int64)
+result = {}
+for system in systems:
+    config = configure(system, "1R1V", v2x_ttc_s=2.0, prediction_model=model)
+    run_kernel(cases, [config], pairs, zeros)
+    best = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        run_kernel(cases, [config], pairs, zeros)
+        best = min(best, time.perf_counter() - start)
+    result[system] = best
+print(json.dumps(result))
+"""
+
 
 def case_steps(cases, outcomes, post_crash_s: float = 3.0) -> int:
     """Simulated steps of every (case, configuration) row of an outcome table."""
@@ -130,15 +155,19 @@ def previous_revision() -> str | None:
     return revisions[1] if len(revisions) > 1 else None
 
 
-def time_baseline(revision: str, store: Path, system: str, threads: int = 1) -> dict | None:
-    """Run the previous version's kernel on the same store in a subprocess."""
+def time_baseline(revision: str, store: Path, system: str, threads: int = 1, model: str | None = None) -> dict | None:
+    """Run the previous version's kernel on the same store in a subprocess (with ``model``: the
+    kernel alone on that prediction model, one thread, for every system: ``system`` is then
+    a comma-separated list, and the answer maps each to its seconds)."""
     with tempfile.TemporaryDirectory() as folder:
         archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision, "src"], capture_output=True)
         if archive.returncode != 0:
             return None
         subprocess.run(["tar", "-x", "-C", folder], input=archive.stdout, check=True)
         env = dict(os.environ, PYTHONPATH=str(Path(folder) / "src"), NUMBA_CACHE_DIR=str(Path(folder) / "numba-cache"))
-        result = subprocess.run([sys.executable, "-c", _BASELINE_SCRIPT, str(store), system, str(threads)], capture_output=True, text=True, env=env)
+        command = ([sys.executable, "-c", _MODEL_BASELINE_SCRIPT, str(store), system, model] if model else
+                   [sys.executable, "-c", _BASELINE_SCRIPT, str(store), system, str(threads)])
+        result = subprocess.run(command, capture_output=True, text=True, env=env)
         if result.returncode != 0:
             print(f"  baseline {revision[:10]} failed: {result.stderr.strip().splitlines()[-1] if result.stderr else '?'}")
             return None
@@ -152,6 +181,7 @@ def main() -> None:
     parser.add_argument("--reference-cases", type=int, default=40)
     parser.add_argument("--models", nargs="*", default=["cv", "ca", "ctrv", "route", "intent"], help="prediction models to time")
     parser.add_argument("--sampled-reference-cases", type=int, default=3, help="reference cases per sampled model (slow)")
+    parser.add_argument("--models-only", action="store_true", help="time only the prediction models")
     args = parser.parse_args()
 
     import numba
@@ -166,7 +196,7 @@ def main() -> None:
     revision = args.baseline or previous_revision()
     with tempfile.TemporaryDirectory() as folder:
         store = save_cases(cases.cases, Path(folder) / "cases.npz", compact=False)
-        for system in SYSTEMS:
+        for system in () if args.models_only else SYSTEMS:
             one_s, steps = time_kernel(cases, system, 1)
             two_s, _ = time_kernel(cases, system, min(2, cores))
             all_s, _ = time_kernel(cases, system, cores)
@@ -192,16 +222,24 @@ def main() -> None:
                     print(f"{'':>11}previous version {revision[:10]}: precrash.simulate {baseline['seconds'] * 1e3:7.1f} ms "
                           f"({threads} thread{plural}), this version {mine * 1e3:7.1f} ms: "
                           f"{baseline['seconds'] / mine:5.2f}x as fast")
-    print("prediction models (kernel on 1 thread over all cases; reference on the first "
-          f"{args.sampled_reference_cases} cases for sampled models, {len(reference_cases)} for cv):")
-    for model in args.models:
-        for system in SYSTEMS:
-            seconds, steps = time_kernel(cases, system, 1, repeats=3, model=model)
-            few = reference_cases if model == "cv" else cases.subset(range(min(args.sampled_reference_cases, len(cases))))
-            ref_s, ref_steps = time_reference(few, system, model)
-            rate, reference_rate = steps / seconds, ref_steps / ref_s
-            print(f"  {model:>6} {system:>9}: kernel {rate / 1e6:7.3f} M case-steps/s ({seconds * 1e3:8.1f} ms), reference "
-                  f"{reference_rate / 1e3:6.2f} k case-steps/s, kernel/reference {rate / reference_rate:6.0f}x")
+        print("prediction models (kernel on 1 thread over all cases, best of 3; its rate as a share of cv's; the previous "
+              f"version {revision[:10] if revision else '-'} on the same model; the reference on the first "
+              f"{args.sampled_reference_cases} cases for the other models, {len(reference_cases)} for cv):")
+        cv_rate: dict[str, float] = {}
+        for model in args.models:
+            previous = time_baseline(revision, store, ",".join(SYSTEMS), model=model) if revision else None
+            for system in SYSTEMS:
+                seconds, steps = time_kernel(cases, system, 1, repeats=3, model=model)
+                rate = steps / seconds
+                if model == "cv":
+                    cv_rate[system] = rate
+                versus_cv = f"{rate / cv_rate[system]:5.2f} of cv" if system in cv_rate else "  (cv not timed)"
+                before = (f"previous {previous[system] * 1e3:8.1f} ms: {previous[system] / seconds:6.2f}x as fast"
+                          if previous else "previous: -")
+                few = reference_cases if model == "cv" else cases.subset(range(min(args.sampled_reference_cases, len(cases))))
+                ref_s, ref_steps = time_reference(few, system, model)
+                print(f"  {model:>6} {system:>9}: kernel {rate / 1e6:7.3f} M case-steps/s ({seconds * 1e3:8.1f} ms), {versus_cv}; "
+                      f"{before}; reference {ref_steps / ref_s / 1e3:6.2f} k case-steps/s", flush=True)
 
 
 if __name__ == "__main__":

@@ -1,20 +1,35 @@
-"""The kernel's geometry on sampled predictions (``ca``, ``ctrv``, ``route``, ``intent``): numba.
+"""The kernel's continuous geometry on predictions other than ``cv`` (``ca``, ``ctrv``, ``route``,
+``intent``): numba.
 
 A motion is the tuple of :mod:`.prediction`: path kind, curvature, heading, speed,
 acceleration, and for recorded paths the arrays, the start arc length and its point. On these:
 
-- :func:`sampled_ttc`: the first predicted time of :func:`~.prediction.sample_times` at which
-  the footprints overlap. Times at which the footprints' bounding circles are further apart
-  than both vehicles can close in the meantime are skipped: no overlap is possible there;
-- :func:`sampled_no_evade`: neither evasive offset (perpendicular to the ego's predicted path)
-  avoids an overlap at those times;
-- :func:`sampled_x_crash`: how far the ego drives along its predicted path until its footprint
-  touches the tube, the union of the opponent's grown footprints along the opponent's
-  predicted path; the first touching sample of :func:`~.prediction.sample_lengths`, refined by
-  bisection. Tube samples are grouped in blocks with a bounding circle each, so that an ego
-  pose is tested exactly only against the tube near it.
+- :func:`first_contact`: the first predicted time at which the footprints overlap (the TTC),
+  or, with an evasive offset, whether they overlap at all (time-to-evade);
+- :func:`tube_x_crash`: how far the ego drives along its predicted path until its footprint
+  touches the tube, the union of the opponent's grown footprints at every point of the
+  opponent's predicted path.
 
-The reference engine answers the same questions by brute force (``plain_prediction.py``).
+Both are *conservative advancement*: from a time at which the footprints are apart, the next
+time tested is one before which they cannot have met. The separation is measured on the edge
+normal of either footprint that separates them most (a lower bound on their distance), and
+two bounds say how fast it can shrink:
+
+- first order: no corner of a footprint moves faster than its speed times its path's rate
+  plus its turn rate times its half-diagonal (:func:`_speed_bound`); the distance cannot
+  shrink faster than the two together;
+- second order: along the separating normal, held fixed, every corner's projection moves
+  with its present velocity plus at most half a bound on its acceleration times the time
+  squared (:func:`_accel_bound`). This bound holds while a recorded path's rates hold (up to
+  its next sample), so a step ends there at the latest.
+
+The step taken is the longer of the two. Near a contact the second-order step closes most of
+the remaining time at once, and a close pass is crossed in steps of the order of the square
+root of the gap. A step is never shorter than :data:`TOLERANCE_S` (:data:`TOLERANCE_M` along a
+path): a contact is found to that precision, and only one shallower than the distance the
+footprints cover in it could be stepped over.
+
+The reference engine answers the same questions in its own way (``plain_prediction.py``).
 """
 
 from __future__ import annotations
@@ -22,28 +37,37 @@ from __future__ import annotations
 import math
 
 import numba as nb
-import numpy as np
 
 from .prediction import (
-    BISECTIONS,
+    ARC,
     LINE,
     PATH,
-    SAMPLE_SPACING_M,
-    SAMPLE_STEP_S,
     ego_motion,
     observed_yaw_rate,
     opp_motion,
+    path_rates,
     path_start,
     pose_along,
+    speed_at,
+    time_to_travel,
+    top_speed,
     travel,
 )
-from .sat import _linear_entry, _overlap
+from .sat import _linear_entry
 
 INF = math.inf
-#: Slack [m] on bounding-circle tests: far above the rounding of the coordinates.
-CIRCLE_MARGIN = 1e-6
-#: Tube samples per bounding circle.
-BLOCK = 16
+#: The shortest step [s] of the time search: TTC is found to it.
+TOLERANCE_S = 1e-9
+#: The shortest step [m] along the paths (x_crash and the tube): x_crash is found to it.
+TOLERANCE_M = 1e-9
+#: Share of the present gap that a step of the tube search leaves as its clearance (the rest
+#: is what the opponent's footprint may close within the step); the ego's step is made from it.
+KEEP = 0.85
+#: How far [m] the ego's points may move in one step of the tube search (a bound on its
+#: turning faces holds up to it).
+EGO_REACH_M = 10.0
+#: Steps after which a search stops (never reached on the default set; a guard).
+MAX_STEPS = 100000
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -57,239 +81,302 @@ def straight_tube_distance(dx, dy, ce, se, co, so, length, safety, ehl, ehw, ohl
     return _linear_entry(tdx, tdy, ce, se, co, so, ohl + safety + reach, ohw + safety, ce, se, ehl, ehw, INF)
 
 
+# -- one body's predicted state ------------------------------------------------------------------
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _top_speed(v, a, horizon):
-    """The highest speed [m/s] of a speed profile over the horizon."""
-    return v + a * horizon if a > 0.0 else v
-
-
-@nb.njit(cache=True, error_model="numpy")
-def sampled_ttc(ek, ekap, epsi, ev, ea, exs, eys, epsis, ess, en, eseg, es0, ex0, ey0,
-                ok, okap, opsi, ov, oa, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0,
-                dx, dy, ehl, ehw, ohl, ohw, horizon):
-    """The first sample time [s] at which the predicted footprints overlap (inf: none within
-    the horizon). (dx, dy): opponent centre minus ego centre now; e*/o*: the two motions, with
-    ``eseg``/``oseg`` a segment of their recorded paths at or before the present one."""
-    count = int(math.floor(horizon / SAMPLE_STEP_S + 1e-9))
-    reach = math.hypot(ehl, ehw) + math.hypot(ohl, ohw) + CIRCLE_MARGIN
-    closing = (_top_speed(ev, ea, horizon) + _top_speed(ov, oa, horizon)) * SAMPLE_STEP_S  # per sample
-    seg_e = eseg
-    seg_o = oseg
-    j = 0
-    while j <= count:
-        tau = j * SAMPLE_STEP_S
-        pex, pey, pe, seg_e = pose_along(ek, ekap, epsi, exs, eys, epsis, ess, en, es0, ex0, ey0, travel(ev, ea, tau), seg_e)
-        pox, poy, po, seg_o = pose_along(ok, okap, opsi, oxs, oys, opsis, oss, on, os0, ox0, oy0, travel(ov, oa, tau), seg_o)
-        cx, cy = dx + pox - pex, dy + poy - pey
-        gap = math.hypot(cx, cy) - reach
-        if gap > 0.0:
-            if closing <= 0.0:
-                return INF
-            # no overlap before the centres can have closed the gap
-            jump = gap / closing
-            if j + jump > count:
-                return INF
-            j += max(1, int(math.floor(jump)))
-            continue
-        if _overlap(cx, cy, math.cos(pe), math.sin(pe), ehl, ehw, math.cos(po), math.sin(po), ohl, ohw):
-            return tau
-        j += 1
-    return INF
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _evasion_hits(side, half_accel, ek, ekap, epsi, ev, ea, exs, eys, epsis, ess, en, eseg, es0, ex0, ey0,
-                  ok, okap, opsi, ov, oa, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0, dx, dy, ehl, ehw, ohl, ohw, horizon):
-    """Whether the ego, offset by side * 1/2 a tau^2 to the left of its predicted path (heading
-    unchanged), still overlaps the opponent at some sample time."""
-    count = int(math.floor(horizon / SAMPLE_STEP_S + 1e-9))
-    seg_e = eseg
-    seg_o = oseg
-    for j in range(count + 1):
-        tau = j * SAMPLE_STEP_S
-        pex, pey, pe, seg_e = pose_along(ek, ekap, epsi, exs, eys, epsis, ess, en, es0, ex0, ey0, travel(ev, ea, tau), seg_e)
-        pox, poy, po, seg_o = pose_along(ok, okap, opsi, oxs, oys, opsis, oss, on, os0, ox0, oy0, travel(ov, oa, tau), seg_o)
-        ce, se = math.cos(pe), math.sin(pe)
-        offset = side * half_accel * tau * tau
-        cx, cy = dx + pox - (pex - se * offset), dy + poy - (pey + ce * offset)
-        if _overlap(cx, cy, ce, se, ehl, ehw, math.cos(po), math.sin(po), ohl, ohw):
-            return True
-    return False
-
-
-@nb.njit(cache=True, error_model="numpy")
-def sampled_no_evade(half_accel, ek, ekap, epsi, ev, ea, exs, eys, epsis, ess, en, eseg, es0, ex0, ey0,
-                     ok, okap, opsi, ov, oa, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0, dx, dy, ehl, ehw, ohl, ohw, horizon):
-    """No time to evade: neither offset (left, right) of 1/2 a_evade tau^2 avoids the overlap."""
-    for side in (1.0, -1.0):
-        if not _evasion_hits(side, half_accel, ek, ekap, epsi, ev, ea, exs, eys, epsis, ess, en, eseg, es0, ex0, ey0,
-                             ok, okap, opsi, ov, oa, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0, dx, dy, ehl, ehw, ohl, ohw,
-                             horizon):
-            return False
-    return True
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _tube(ok, okap, opsi, ov, oa, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0, dx, dy, ghl, horizon):
-    """The tube's poses (centre x, y relative to the ego, cos, sin, half length) and its
-    blocks' bounding circles (centre x, y, radius beyond the footprints' own size).
-
-    A straight tube is one pose, its footprint stretched over the distance driven; a curved
-    one the grown footprint at every sample length, each piece of it the convex hull of two
-    consecutive footprints (:func:`_piece_overlap`)."""
-    length = travel(ov, oa, horizon)
-    if ok == LINE:
-        poses = np.empty((1, 5))
-        c, s = math.cos(opsi), math.sin(opsi)
-        poses[0, 0], poses[0, 1], poses[0, 2], poses[0, 3], poses[0, 4] = (
-            dx + 0.5 * length * c, dy + 0.5 * length * s, c, s, ghl + 0.5 * length)
-    else:
-        count = int(math.floor(length / SAMPLE_SPACING_M))
-        extra = 1 if count * SAMPLE_SPACING_M != length else 0
-        poses = np.empty((count + 1 + extra, 5))
-        segment = oseg
-        for j in range(count + 1 + extra):
-            along = j * SAMPLE_SPACING_M if j <= count else length
-            px, py, psi, segment = pose_along(ok, okap, opsi, oxs, oys, opsis, oss, on, os0, ox0, oy0, along, segment)
-            poses[j, 0], poses[j, 1], poses[j, 2], poses[j, 3], poses[j, 4] = dx + px, dy + py, math.cos(psi), math.sin(psi), ghl
-    n_poses = poses.shape[0]
-    n_blocks = (n_poses + BLOCK - 1) // BLOCK
-    blocks = np.empty((n_blocks, 3))
-    for b in range(n_blocks):
-        first = b * BLOCK
-        cx, cy = poses[first, 0], poses[first, 1]
-        radius = 0.0
-        for j in range(first, min(first + BLOCK + 1, n_poses)):  # a block's last piece ends at the next pose
-            radius = max(radius, math.hypot(poses[j, 0] - cx, poses[j, 1] - cy) + poses[j, 4] - ghl)
-        blocks[b, 0], blocks[b, 1], blocks[b, 2] = cx, cy, radius
-    return poses, blocks
+def _state(kind, kappa, psi0, v, a, xs, ys, psis, ss, n, s0, x0, y0, segment, tau, side, half_lat):
+    """(x, y, psi, vx, vy, omega, k, t_norm, t_curve, knot_dt, segment) of a body at predicted
+    time ``tau`` [s]: its centre's displacement [m] and velocity [m/s], heading [rad] and turn
+    rate [rad/s], its path's heading rate k [rad/m], position rate |t| and the turn of t [1/m],
+    and the time [s] until its path's rates change. ``side`` (+1 left, -1 right, 0 none) offsets
+    it by ``half_lat`` tau^2 [m] across its path, heading unchanged (the evasive manoeuvre)."""
+    length = travel(v, a, tau)
+    px, py, psi, segment = pose_along(kind, kappa, psi0, xs, ys, psis, ss, n, s0, x0, y0, length, segment)
+    tx, ty, k, knot, _ = path_rates(kind, kappa, psi0, xs, ys, psis, ss, n, s0, length, segment)
+    u = speed_at(v, a, tau)
+    vx, vy, omega = u * tx, u * ty, u * k
+    if side != 0.0:
+        c, s = math.cos(psi), math.sin(psi)
+        off = side * half_lat * tau * tau
+        rate = 2.0 * side * half_lat * tau
+        px, py = px - s * off, py + c * off
+        vx, vy = vx - s * rate - off * omega * c, vy + c * rate - off * omega * s
+    knot_dt = time_to_travel(v, a, tau, knot - length) if knot < INF else INF
+    curve = abs(kappa) if kind == ARC else 0.0
+    return px, py, psi, vx, vy, omega, k, math.hypot(tx, ty), curve, knot_dt, segment
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _corner(x, y, c, s, hl, hw, index):
-    """Corner ``index`` (counter-clockwise from front left) of a footprint."""
-    lx = hl if index == 0 or index == 3 else -hl
-    ly = hw if index < 2 else -hw
-    return x + c * lx - s * ly, y + s * lx + c * ly
+def _accel_bound(a, top, k, t_norm, curve, rho, half_lat, horizon):
+    """Bound [m/s^2] on the acceleration of every point of a footprint (half-diagonal ``rho``)
+    while its path's rates hold: speed change |a| along the path's rate, the path's own turn
+    (``curve`` [1/m]) at the top speed, the footprint's turn about its centre, and with an
+    evasive offset (``half_lat`` > 0) that offset's acceleration up to the horizon."""
+    k = abs(k)
+    bound = abs(a) * (t_norm + k * rho) + top * top * (curve + k * k * rho)
+    if half_lat > 0.0:
+        turn = top * k
+        bound += half_lat * (2.0 + 4.0 * horizon * turn + horizon * horizon * (abs(a) * k + turn * turn))
+    return bound
 
 
-@nb.njit(cache=True, error_model="numpy")
-def _piece_overlap(ex, ey, ec, es, ehl, ehw, poses, j, k, ghw, points):
-    """Whether the ego footprint overlaps the convex hull of tube footprints ``j`` and ``k``.
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _speed_bound(top, tp, kb, rho, half_lat, horizon):
+    """Bound [m/s] on the speed of every point of a footprint up to the horizon: ``tp`` and
+    ``kb`` bound its path's position rate and heading rate [rad/m] (:func:`path_rate_bounds`)."""
+    bound = top * (tp + kb * rho)
+    if half_lat > 0.0:
+        bound += half_lat * (2.0 * horizon + horizon * horizon * top * kb)
+    return bound
 
-    Separating axes: the edge normals of the ego and both footprints, and the normals of every
-    segment from a corner of one footprint to the same or a neighbouring corner of the other
-    (the hull's other edges are among these while the two differ by less than a quarter turn).
-    ``points``: a (12, 2) scratch buffer."""
-    for i in range(4):
-        points[i, 0], points[i, 1] = _corner(ex, ey, ec, es, ehl, ehw, i)
-        points[4 + i, 0], points[4 + i, 1] = _corner(poses[j, 0], poses[j, 1], poses[j, 2], poses[j, 3], poses[j, 4], ghw, i)
-        points[8 + i, 0], points[8 + i, 1] = _corner(poses[k, 0], poses[k, 1], poses[k, 2], poses[k, 3], poses[k, 4], ghw, i)
-    for axis in range(18):
-        if axis < 6:
-            c, s = (ec, es) if axis < 2 else ((poses[j, 2], poses[j, 3]) if axis < 4 else (poses[k, 2], poses[k, 3]))
-            ax, ay = (c, s) if axis % 2 == 0 else (-s, c)
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _radius(c, s, hl, hw, ax, ay):
+    return hl * abs(c * ax + s * ay) + hw * abs(-s * ax + c * ay)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _separation(dx, dy, ce, se, ehl, ehw, co, so, ohl, ohw):
+    """(gap, nx, ny, axis): the largest separating gap [m] over the four edge normals of two
+    rectangles (centre offset (dx, dy) = second minus first), that normal, pointing from the
+    first to the second, and which it is (0, 1: the first's length and width axes; 2, 3: the
+    second's). gap <= 0: they overlap (touching included)."""
+    best, bx, by, which = -INF, 0.0, 0.0, 0
+    for axis in range(4):
+        if axis == 0:
+            ax, ay = ce, se
+        elif axis == 1:
+            ax, ay = -se, ce
+        elif axis == 2:
+            ax, ay = co, so
         else:
-            i, shift = (axis - 6) // 3, (axis - 6) % 3 - 1
-            m = (i + shift + 4) % 4
-            ax, ay = -(points[8 + m, 1] - points[4 + i, 1]), points[8 + m, 0] - points[4 + i, 0]
-        lo_e, hi_e, lo_t, hi_t = INF, -INF, INF, -INF
-        for p in range(12):
-            value = points[p, 0] * ax + points[p, 1] * ay
-            if p < 4:
-                lo_e, hi_e = min(lo_e, value), max(hi_e, value)
-            else:
-                lo_t, hi_t = min(lo_t, value), max(hi_t, value)
-        if hi_e < lo_t or hi_t < lo_e:
-            return False
-    return True
+            ax, ay = -so, co
+        proj = dx * ax + dy * ay
+        gap = abs(proj) - _radius(ce, se, ehl, ehw, ax, ay) - _radius(co, so, ohl, ohw, ax, ay)
+        if gap > best:
+            sign = 1.0 if proj >= 0.0 else -1.0
+            best, bx, by, which = gap, sign * ax, sign * ay, axis
+    return best, bx, by, which
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _positive_root(g, w, acc):
+    """The first h > 0 at which g + w h - acc/2 h^2 reaches 0 (g > 0, acc >= 0; inf: never)."""
+    if g <= 0.0:
+        return 0.0
+    if acc <= 0.0:
+        return g / -w if w < 0.0 else INF
+    root = math.sqrt(w * w + 2.0 * acc * g)
+    return 2.0 * g / (root - w) if w <= 0.0 else (w + root) / acc
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _face_step(nx, ny, ax, ay, avx, avy, aw, aturn, ra, bx, by, bc, bs, bhl, bhw, bvx, bvy, bw, margin, acc, speed):
+    """The longest step [s] over which no corner of footprint B can come within ``margin`` of
+    the face of footprint A whose outward normal (nx, ny) (towards B) separates them.
+
+    The normal turns with A, so A's own extent along it stays ``ra``; each corner of B has the
+    gap n . (q - c_A) - ra, which changes at w = turn(n) . (q - c_A) + n . (v_q - v_A) now, and
+    whose second derivative is bounded by (aw^2 + aturn) (|q - c_A| + 1) + 2 |aw| speed + acc
+    (``aw`` A's turn rate, ``aturn`` a bound on its turn acceleration, ``acc`` on both bodies'
+    corner accelerations, ``speed`` on their speeds: over at most 1 / speed the corner gets at
+    most 1 m further from A's centre). A: centre, velocity; B: centre, heading (cos, sin), half
+    sizes, velocity, turn rate."""
+    step = 1.0 / speed if speed > 0.0 else INF
+    turn2 = aw * aw + aturn
+    for i in range(4):
+        lx = bhl if i == 0 or i == 3 else -bhl
+        ly = bhw if i < 2 else -bhw
+        rx, ry = bc * lx - bs * ly, bs * lx + bc * ly
+        qx, qy = bx + rx - ax, by + ry - ay  # the corner from A's centre
+        gap = nx * qx + ny * qy - ra - margin
+        rate = aw * (nx * qy - ny * qx) + nx * (bvx - bw * ry - avx) + ny * (bvy + bw * rx - avy)
+        step = min(step, _positive_root(gap, rate, turn2 * (math.hypot(qx, qy) + 1.0) + 2.0 * abs(aw) * speed + acc))
+    return step
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _touches(px, py, c, s, ehl, ehw, poses, blocks, ghl, ghw, points):
-    """(touches, clearance): whether the ego footprint at (px, py) with heading (c, s) touches
-    the tube, and when it does not, a distance [m] it can move without touching it (0 when a
-    block is near)."""
-    reach = math.hypot(ehl, ehw) + math.hypot(ghl, ghw) + CIRCLE_MARGIN
-    n_poses = poses.shape[0]
-    clearance = INF
-    for b in range(blocks.shape[0]):
-        gap = math.hypot(blocks[b, 0] - px, blocks[b, 1] - py) - blocks[b, 2] - reach
-        if gap > 0.0:
-            clearance = min(clearance, gap)
-            continue
-        clearance = 0.0
-        for j in range(b * BLOCK, min((b + 1) * BLOCK, n_poses)):
-            if n_poses == 1:  # a straight tube: one stretched footprint
-                cx, cy = poses[0, 0] - px, poses[0, 1] - py
-                if _overlap(cx, cy, c, s, ehl, ehw, poses[0, 2], poses[0, 3], poses[0, 4], ghw):
-                    return True, 0.0
-                continue
-            if j == n_poses - 1:
-                break  # the pieces end at the last pose
-            half = 0.5 * math.hypot(poses[j + 1, 0] - poses[j, 0], poses[j + 1, 1] - poses[j, 1])
-            mx, my = 0.5 * (poses[j, 0] + poses[j + 1, 0]), 0.5 * (poses[j, 1] + poses[j + 1, 1])
-            if math.hypot(mx - px, my - py) > reach + half:
-                continue
-            if _piece_overlap(px, py, c, s, ehl, ehw, poses, j, j + 1, ghw, points):
-                return True, 0.0
-    return False, clearance
+def first_contact(ek, ekap, epsi, ev, ea, exs, eys, epsis, ess, en, eseg, es0, ex0, ey0, etp, ekb,
+                  ok, okap, opsi, ov, oa, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0, otp, okb,
+                  dx, dy, ehl, ehw, ohl, ohw, horizon, side, half_lat):
+    """The first predicted time [s] in [0, horizon] at which the footprints overlap, touching
+    included (inf: none), to :data:`TOLERANCE_S`. (dx, dy): opponent centre minus ego centre
+    now; e*/o*: the two motions (``eseg``/``oseg`` a segment of their recorded paths at or before
+    the present one; ``etp, ekb`` / ``otp, okb`` the bounds of their paths' rates). ``side``
+    and ``half_lat``: the ego's evasive offset (0: none)."""
+    rho_e, rho_o = math.hypot(ehl, ehw), math.hypot(ohl, ohw)
+    top_e, top_o = top_speed(ev, ea, horizon), top_speed(ov, oa, horizon)
+    lat = half_lat if side != 0.0 else 0.0
+    speed = _speed_bound(top_e, etp, ekb, rho_e, lat, horizon) + _speed_bound(top_o, otp, okb, rho_o, 0.0, horizon)
+    seg_e, seg_o = eseg, oseg
+    tau = 0.0
+    for _ in range(MAX_STEPS):
+        pex, pey, pe, vex, vey, we, ke, tne, cue, knot_e, seg_e = _state(
+            ek, ekap, epsi, ev, ea, exs, eys, epsis, ess, en, es0, ex0, ey0, seg_e, tau, side, half_lat)
+        pox, poy, po, vox, voy, wo, ko, tno, cuo, knot_o, seg_o = _state(
+            ok, okap, opsi, ov, oa, oxs, oys, opsis, oss, on, os0, ox0, oy0, seg_o, tau, 0.0, 0.0)
+        ce, se, co, so = math.cos(pe), math.sin(pe), math.cos(po), math.sin(po)
+        cx, cy = dx + pox - pex, dy + poy - pey
+        gap, nx, ny, axis = _separation(cx, cy, ce, se, ehl, ehw, co, so, ohl, ohw)
+        if gap <= 0.0:
+            return tau
+        step = gap / speed if speed > 0.0 else INF
+        acc = (_accel_bound(ea, top_e, ke, tne, cue, rho_e, lat, horizon)
+               + _accel_bound(oa, top_o, ko, tno, cuo, rho_o, 0.0, horizon))
+        if axis < 2:  # a face of the ego separates: the opponent's corners against it
+            face = _face_step(nx, ny, 0.0, 0.0, vex, vey, we, abs(ea * ke), ehl if axis == 0 else ehw,
+                              cx, cy, co, so, ohl, ohw, vox, voy, wo, 0.0, acc, speed)
+        else:
+            face = _face_step(-nx, -ny, cx, cy, vox, voy, wo, abs(oa * ko), ohl if axis == 2 else ohw,
+                              0.0, 0.0, ce, se, ehl, ehw, vex, vey, we, 0.0, acc, speed)
+        step = max(step, min(face, knot_e, knot_o))
+        tau += max(step, TOLERANCE_S)
+        if tau > horizon:
+            return INF
+    return tau
+
+
+# -- the tube ----------------------------------------------------------------------------------
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _ego_approach(owner_ego, nx, ny, cx, cy, ce, se, ehl, ehw, co, so, ghl, ghw, tx, ty, ke, curve_e, lx, ko, speed, span):
+    """(rate, curvature): how fast per metre the ego, driving along its path, can close a gap
+    on the separating face (nx, ny) (from the ego to the opponent) found at one step of the
+    tube's walk that covers ``span`` [m] of the opponent's path, and a bound on that rate's
+    change per metre. ``owner_ego``: the face is the ego's (it turns with the ego), else the
+    opponent's (turning by at most ``ko`` [rad/m] along the span)."""
+    rate, reach = -INF, 0.0
+    for i in range(4):
+        lxc = ehl if i == 0 or i == 3 else -ehl
+        lyc = ehw if i < 2 else -ehw
+        if owner_ego:  # the opponent's corners against the ego's turning face
+            qx = cx + co * (ghl if i == 0 or i == 3 else -ghl) - so * (ghw if i < 2 else -ghw)
+            qy = cy + so * (ghl if i == 0 or i == 3 else -ghl) + co * (ghw if i < 2 else -ghw)
+            rate = max(rate, nx * tx + ny * ty - ke * (nx * qy - ny * qx))
+            reach = max(reach, math.hypot(qx, qy))
+        else:  # the ego's corners against the opponent's face
+            rx, ry = ce * lxc - se * lyc, se * lxc + ce * lyc
+            rate = max(rate, nx * (tx - ke * ry) + ny * (ty + ke * rx))
+    if owner_ego:
+        return rate + abs(ke) * span * speed, ke * ke * (reach + EGO_REACH_M) + 2.0 * abs(ke) * math.hypot(tx, ty) + curve_e
+    return rate + abs(ko) * span * lx, curve_e + ke * ke * math.hypot(ehl, ehw)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def sampled_x_crash(ek, ekap, epsi, ev, ea, exs, eys, epsis, ess, en, eseg, es0, ex0, ey0,
-                    ok, okap, opsi, ov, oa, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0,
-                    dx, dy, ehl, ehw, ohl, ohw, safety, horizon):
-    """x_crash [m] along the ego's predicted path (searched over the distance it covers in the
-    horizon; inf: the tube is not touched there)."""
+def _tube_clear(px, py, pe, ehl, ehw, tx, ty, ke, curve_e, lx, knot_e,
+                ok, okap, opsi, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0, otp, okb,
+                dx, dy, ghl, ghw, length, floor):
+    """(touches, step, closest): whether the ego footprint at (px, py) with heading ``pe``
+    touches the tube (the grown footprint, half sizes ``ghl, ghw``, at every length in
+    [0, ``length``] of the opponent's path from (dx, dy)), and if not, how far [m] the ego may
+    drive along its path before it can: its path's position rate is (tx, ty), heading rate
+    ``ke``, turn of the rate ``curve_e``, and ``lx`` bounds how fast any of its points moves per
+    metre, those rates hold for ``knot_e`` [m]. ``closest``: the smallest gap [m] seen.
+
+    The opponent's footprint walks its path as in :func:`first_contact` (1 m per unit of
+    'time', the ego held still), each step keeping :data:`KEEP` of the present gap as
+    clearance, but no more than ``floor`` [m] (where the tube is far, a clearance that would
+    not limit the ego's step); the ego's step is the shortest over all the steps that uses up
+    no clearance (:func:`_ego_approach`)."""
+    rho_g = math.hypot(ghl, ghw)
+    ce, se = math.cos(pe), math.sin(pe)
+    speed = otp + okb * rho_g
+    ego_step = EGO_REACH_M / lx  # (the bound on the ego's turning faces holds while its points move that far)
+    closest = INF
+    seg = oseg
+    sigma = 0.0
+    for _ in range(MAX_STEPS):
+        pox, poy, po, vox, voy, wo, ko, tno, cuo, knot, seg = _state(
+            ok, okap, opsi, 1.0, 0.0, oxs, oys, opsis, oss, on, os0, ox0, oy0, seg, sigma, 0.0, 0.0)
+        co, so = math.cos(po), math.sin(po)
+        cx, cy = dx + pox - px, dy + poy - py
+        gap, nx, ny, axis = _separation(cx, cy, ce, se, ehl, ehw, co, so, ghl, ghw)
+        if gap <= 0.0:
+            return True, 0.0, 0.0
+        closest = min(closest, gap)
+        keep = min(KEEP * gap, floor)
+        first = (gap - keep) / speed
+        acc = _accel_bound(0.0, 1.0, ko, tno, cuo, rho_g, 0.0, 0.0)
+        if axis < 2:
+            face = _face_step(nx, ny, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, ehl if axis == 0 else ehw,
+                              cx, cy, co, so, ghl, ghw, vox, voy, wo, keep, acc, speed)
+        else:
+            face = _face_step(-nx, -ny, cx, cy, vox, voy, wo, 0.0, ghl if axis == 2 else ghw,
+                              0.0, 0.0, ce, se, ehl, ehw, 0.0, 0.0, 0.0, keep, acc, speed)
+        face = min(face, knot)
+        if face > first:
+            rate, curvature = _ego_approach(axis < 2, nx, ny, cx, cy, ce, se, ehl, ehw, co, so, ghl, ghw, tx, ty, ke, curve_e,
+                                            lx, ko, speed, face)
+            # the second-order bound holds while the ego's rates do; the first-order one anywhere
+            ego_step = min(ego_step, max(keep / lx, min(_positive_root(keep, -rate, curvature), knot_e)))
+            step = face
+        else:
+            ego_step = min(ego_step, keep / lx)
+            step = first
+        if step < TOLERANCE_M:
+            step, ego_step = TOLERANCE_M, 0.0
+        sigma += step
+        if sigma > length:
+            return False, ego_step, closest
+    return False, 0.0, closest
+
+
+@nb.njit(cache=True, error_model="numpy")
+def tube_x_crash(ek, ekap, epsi, ev, ea, exs, eys, epsis, ess, en, eseg, es0, ex0, ey0, etp, ekb,
+                 ok, okap, opsi, ov, oa, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0, otp, okb,
+                 dx, dy, ehl, ehw, ohl, ohw, safety, horizon, limit):
+    """x_crash [m] along the ego's predicted path: the first length, up to the distance it
+    covers in the horizon and up to ``limit`` [m], at which its footprint touches the tube
+    (inf: none there), to :data:`TOLERANCE_M`. The tube is the opponent's footprint grown by ``safety`` [m] on every
+    side at every point of its predicted path over the horizon."""
     ghl, ghw = ohl + safety, ohw + safety
-    poses, blocks = _tube(ok, okap, opsi, ov, oa, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0, dx, dy, ghl, horizon)
-    points = np.empty((12, 2))
-    length = travel(ev, ea, horizon)
-    count = int(math.floor(length / SAMPLE_SPACING_M))
-    last = count + 1 if count * SAMPLE_SPACING_M != length else count  # the index of `length` itself
-    segment = eseg
-    i = 0
-    while i <= last:
-        along = i * SAMPLE_SPACING_M if i <= count else length
-        px, py, psi, segment_here = pose_along(ek, ekap, epsi, exs, eys, epsis, ess, en, es0, ex0, ey0, along, segment)
-        hit, clearance = _touches(px, py, math.cos(psi), math.sin(psi), ehl, ehw, poses, blocks, ghl, ghw, points)
-        if not hit:
-            # the ego's centre moves at most one spacing per sample: the samples before it has
-            # covered the clearance cannot touch
-            segment = segment_here
-            jump = clearance / SAMPLE_SPACING_M
-            if i + jump > last:
-                return INF
-            i += max(1, int(math.floor(jump)))
-            continue
-        if i == 0:
-            return 0.0
-        lo, hi, seg_lo = (i - 1) * SAMPLE_SPACING_M, along, segment
-        for _ in range(BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            px, py, psi, seg_mid = pose_along(ek, ekap, epsi, exs, eys, epsis, ess, en, es0, ex0, ey0, mid, seg_lo)
-            if _touches(px, py, math.cos(psi), math.sin(psi), ehl, ehw, poses, blocks, ghl, ghw, points)[0]:
-                hi = mid
-            else:
-                lo, seg_lo = mid, seg_mid
-        return hi
-    return INF
+    length_o = travel(ov, oa, horizon)
+    length_e = travel(ev, ea, horizon)
+    lx = etp + ekb * math.hypot(ehl, ehw)
+    seg = eseg
+    x = 0.0
+    floor = INF
+    for _ in range(MAX_STEPS):
+        px, py, pe, seg = pose_along(ek, ekap, epsi, exs, eys, epsis, ess, en, es0, ex0, ey0, x, seg)
+        tx, ty, ke, knot, _ = path_rates(ek, ekap, epsi, exs, eys, epsis, ess, en, es0, x, seg)
+        curve = abs(ekap) if ek == ARC else 0.0
+        touches, step, closest = _tube_clear(px, py, pe, ehl, ehw, tx, ty, ke, curve, lx, knot - x,
+                                             ok, okap, opsi, oxs, oys, opsis, oss, on, oseg, os0, ox0, oy0, otp, okb,
+                                             dx, dy, ghl, ghw, length_o, floor)
+        if touches:
+            return x
+        # the clearance the next search needs at most: a share of the smallest gap it can expect
+        floor = KEEP * max(closest - lx * step, (1.0 - KEEP) * closest)
+        x += max(step, TOLERANCE_M)
+        if x > length_e or x > limit:
+            return INF
+    return x
 
 
 # -- the kernel's entry points: one step's motions, kept in a small buffer -----------------------
 #: Slots of a motion buffer (:func:`step_motions`): the ego's path kind, curvature, acceleration,
-#: path segment and path origin, then the opponent's, and its arc length on its path.
-(M_EK, M_EKAP, M_EACC, M_ESEG, M_EX0, M_EY0, M_OK, M_OKAP, M_OACC, M_OSEG, M_OS0, M_OX0, M_OY0) = range(13)
-N_MOTION = 13
+#: path segment and path origin, then the opponent's, and its arc length on its path; then the
+#: bounds of both paths' rates.
+(M_EK, M_EKAP, M_EACC, M_ESEG, M_EX0, M_EY0, M_OK, M_OKAP, M_OACC, M_OSEG, M_OS0, M_OX0, M_OY0,
+ M_ETP, M_EKB, M_OTP, M_OKB) = range(17)
+N_MOTION = 17
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _rate_bounds(kind, kappa, path_tp, path_kb):
+    """(tp, kb): bounds of a predicted path's position and heading rates (:func:`_speed_bound`)."""
+    if kind == LINE:
+        return 1.0, 0.0
+    if kind == ARC:
+        return 1.0, abs(kappa)
+    return path_tp, path_kb
 
 
 @nb.njit(cache=True, error_model="numpy")
 def step_motions(motion, model, window, k, n, dt, s, segment, a_now, kappa, ex_r, ey_r, es_r,
-                 ox_r, oy_r, opsi_r, os_r, ov, oa, intent_known):
+                 ox_r, oy_r, opsi_r, os_r, ov, oa, intent_known, ego_bounds, opp_bounds):
     """Fill ``motion`` (:data:`N_MOTION` floats) with step ``k``'s predicted motions under
     ``model``: ``s``, ``segment`` the ego's arc length and path segment, ``window`` the
-    detecting sensor's delay in steps (the opponent's observed turn rate)."""
+    detecting sensor's delay in steps (the opponent's observed turn rate); ``ego_bounds``,
+    ``opp_bounds`` the (tp, kb) of the recorded paths (:func:`~.prediction.path_rate_bounds`)."""
     ek, ekap, eacc = ego_motion(model, a_now, kappa)
     okind, okap, oacc = opp_motion(model, ov, oa, observed_yaw_rate(opsi_r, n, k, window, dt), intent_known)
     e_first = segment if ek == PATH else 0
@@ -304,36 +391,50 @@ def step_motions(motion, model, window, k, n, dt, s, segment, a_now, kappa, ex_r
     motion[M_EK], motion[M_EKAP], motion[M_EACC], motion[M_ESEG], motion[M_EX0], motion[M_EY0] = ek, ekap, eacc, e_first, ex0, ey0
     motion[M_OK], motion[M_OKAP], motion[M_OACC], motion[M_OSEG] = okind, okap, oacc, o_first
     motion[M_OS0], motion[M_OX0], motion[M_OY0] = os0, ox0, oy0
+    motion[M_ETP], motion[M_EKB] = _rate_bounds(ek, ekap, ego_bounds[0], ego_bounds[1])
+    motion[M_OTP], motion[M_OKB] = _rate_bounds(okind, okap, opp_bounds[0], opp_bounds[1])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def motion_contact(motion, n, s, epsi, v, ex_r, ey_r, epsi_r, es_r, opsi, ov, ox_r, oy_r, opsi_r, os_r,
+                   dx, dy, ehl, ehw, ohl, ohw, horizon, side, half_lat):
+    """:func:`first_contact` on the motions of a buffer."""
+    m = motion
+    return first_contact(int(m[M_EK]), m[M_EKAP], epsi, v, m[M_EACC], ex_r, ey_r, epsi_r, es_r, n, int(m[M_ESEG]), s,
+                         m[M_EX0], m[M_EY0], m[M_ETP], m[M_EKB],
+                         int(m[M_OK]), m[M_OKAP], opsi, ov, m[M_OACC], ox_r, oy_r, opsi_r, os_r, n, int(m[M_OSEG]), m[M_OS0],
+                         m[M_OX0], m[M_OY0], m[M_OTP], m[M_OKB], dx, dy, ehl, ehw, ohl, ohw, horizon, side, half_lat)
 
 
 @nb.njit(cache=True, error_model="numpy")
 def motion_ttc(motion, n, s, epsi, v, ex_r, ey_r, epsi_r, es_r, opsi, ov, ox_r, oy_r, opsi_r, os_r,
                dx, dy, ehl, ehw, ohl, ohw, horizon):
-    """:func:`sampled_ttc` on the motions of a buffer."""
-    m = motion
-    return sampled_ttc(int(m[M_EK]), m[M_EKAP], epsi, v, m[M_EACC], ex_r, ey_r, epsi_r, es_r, n, int(m[M_ESEG]), s, m[M_EX0], m[M_EY0],
-                       int(m[M_OK]), m[M_OKAP], opsi, ov, m[M_OACC], ox_r, oy_r, opsi_r, os_r, n, int(m[M_OSEG]), m[M_OS0],
-                       m[M_OX0], m[M_OY0], dx, dy, ehl, ehw, ohl, ohw, horizon)
+    """The TTC [s] on the motions of a buffer (inf: no overlap within the horizon)."""
+    return motion_contact(motion, n, s, epsi, v, ex_r, ey_r, epsi_r, es_r, opsi, ov, ox_r, oy_r, opsi_r, os_r,
+                          dx, dy, ehl, ehw, ohl, ohw, horizon, 0.0, 0.0)
 
 
 @nb.njit(cache=True, error_model="numpy")
 def motion_x_crash(motion, n, s, epsi, v, ex_r, ey_r, epsi_r, es_r, opsi, ov, ox_r, oy_r, opsi_r, os_r,
-                   dx, dy, ce, se, co, so, ehl, ehw, ohl, ohw, safety, horizon):
+                   dx, dy, ce, se, co, so, ehl, ehw, ohl, ohw, safety, horizon, limit):
     """x_crash [m] on the motions of a buffer: the exact linear entry when both paths are
-    straight, else :func:`sampled_x_crash`."""
+    straight, else :func:`tube_x_crash` up to ``limit`` [m] (inf: not touched there)."""
     m = motion
     if int(m[M_EK]) == LINE and int(m[M_OK]) == LINE:
         return straight_tube_distance(dx, dy, ce, se, co, so, travel(ov, m[M_OACC], horizon), safety, ehl, ehw, ohl, ohw)
-    return sampled_x_crash(int(m[M_EK]), m[M_EKAP], epsi, v, m[M_EACC], ex_r, ey_r, epsi_r, es_r, n, int(m[M_ESEG]), s, m[M_EX0],
-                           m[M_EY0], int(m[M_OK]), m[M_OKAP], opsi, ov, m[M_OACC], ox_r, oy_r, opsi_r, os_r, n, int(m[M_OSEG]),
-                           m[M_OS0], m[M_OX0], m[M_OY0], dx, dy, ehl, ehw, ohl, ohw, safety, horizon)
+    return tube_x_crash(int(m[M_EK]), m[M_EKAP], epsi, v, m[M_EACC], ex_r, ey_r, epsi_r, es_r, n, int(m[M_ESEG]), s, m[M_EX0],
+                        m[M_EY0], m[M_ETP], m[M_EKB], int(m[M_OK]), m[M_OKAP], opsi, ov, m[M_OACC], ox_r, oy_r, opsi_r, os_r,
+                        n, int(m[M_OSEG]), m[M_OS0], m[M_OX0], m[M_OY0], m[M_OTP], m[M_OKB],
+                        dx, dy, ehl, ehw, ohl, ohw, safety, horizon, limit)
 
 
 @nb.njit(cache=True, error_model="numpy")
 def motion_no_evade(motion, half_accel, n, s, epsi, v, ex_r, ey_r, epsi_r, es_r, opsi, ov, ox_r, oy_r, opsi_r, os_r,
                     dx, dy, ehl, ehw, ohl, ohw, horizon):
-    """:func:`sampled_no_evade` on the motions of a buffer."""
-    m = motion
-    return sampled_no_evade(half_accel, int(m[M_EK]), m[M_EKAP], epsi, v, m[M_EACC], ex_r, ey_r, epsi_r, es_r, n, int(m[M_ESEG]), s,
-                            m[M_EX0], m[M_EY0], int(m[M_OK]), m[M_OKAP], opsi, ov, m[M_OACC], ox_r, oy_r, opsi_r, os_r, n,
-                            int(m[M_OSEG]), m[M_OS0], m[M_OX0], m[M_OY0], dx, dy, ehl, ehw, ohl, ohw, horizon)
+    """No time to evade: with either evasive offset (left, right) of 1/2 a_evade tau^2 across
+    the ego's predicted path the footprints still overlap within the horizon."""
+    for side in (1.0, -1.0):
+        if motion_contact(motion, n, s, epsi, v, ex_r, ey_r, epsi_r, es_r, opsi, ov, ox_r, oy_r, opsi_r, os_r,
+                          dx, dy, ehl, ehw, ohl, ohw, horizon, side, half_accel) == INF:
+            return False
+    return True

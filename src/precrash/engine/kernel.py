@@ -7,7 +7,7 @@ function per concept, each a step of :func:`_run_pair`:
   (:func:`_v2x_delivered`) and how long each has known the opponent (:func:`_run_start`);
 - predict, TTC and tube (:func:`_evaluate_stage`), stopping distance (``stopping.py``), time to
   evade (:func:`_no_time_to_evade`), on the geometry of ``sat.py`` (separating-axis intervals);
-  the prediction models other than ``cv`` on the sampled geometry of ``curved.py``, compiled
+  the prediction models other than ``cv`` on the continuous geometry of ``curved.py``, compiled
   only into the batches that use them (:func:`_run_batch_sampled`);
 - plant command and friction cap (``plant.py``), the ego's path (``path.py``);
 - the cause summary (``summary.py``: the same fold as the reference's).
@@ -43,7 +43,7 @@ from .plant import (
     plant_fire,
     plant_remaining_delay,
 )
-from .prediction import CTRV, CV, INTENT, MODEL_CODES
+from .prediction import CTRV, CV, INTENT, MODEL_CODES, path_rate_bounds
 from .sat import QUADRATIC_SCRATCH, _linear_entry, _overlap, _quadratic_hits, _sight_blocked, quadratic_hits_into  # noqa: F401  (tests use them here)
 from .stopping import stopping_distance
 from .summary import C_T_STAR, N_SUMMARY, fold_steering, fold_step, needs_tte, waits_for_detection, write_summary
@@ -205,18 +205,24 @@ def _time_to_collision(g, dx, dy, ce, se, co, so, ehl, ehw, ohl, ohw, v, ov):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def _x_stop(g, st, stage, v, plant, t, command, g_mu):
+    """x_stop [m] of stage ``stage`` from the present speed and brake level (as :func:`_evaluate_stage`)."""
+    plan = st[stage, S_MAX]
+    level = command
+    if g[G_FRICTION_KNOWN] > 0.5:
+        plan = min(plan, g_mu)
+        level = min(level, g_mu)
+    return stopping_distance(v, plant_remaining_delay(plant, t, st[stage, S_DELAY]), level, plan, st[stage, S_JERK])
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _evaluate_stage(g, st, stage, ttc, x_crash, v, plant, t, command, a_now, g_mu):
     """Stage ``stage``'s trigger conditions but Detection and TTE, from the step's TTC [s] and
     x_crash [m] (with the stage's safety distance): (predicted, TTC ok, x_stop, TTB ok,
     acceleration ok). ``command``: the plant's commanded deceleration at t [m/s^2]."""
     predicted = ttc < INF
     ttc_ok = predicted and ttc <= st[stage, S_TTC]
-    plan = st[stage, S_MAX]
-    level = command
-    if g[G_FRICTION_KNOWN] > 0.5:
-        plan = min(plan, g_mu)
-        level = min(level, g_mu)
-    x_stop = stopping_distance(v, plant_remaining_delay(plant, t, st[stage, S_DELAY]), level, plan, st[stage, S_JERK])
+    x_stop = _x_stop(g, st, stage, v, plant, t, command, g_mu)
     ttb_ok = v > 0.0 and x_crash - x_stop <= 0.0
     accel_ok = a_now <= st[stage, S_ACC]
     return predicted, ttc_ok, x_stop, ttb_ok, accel_ok
@@ -288,7 +294,13 @@ def _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r
     uses_onboard = record or aeb_fitted or (pb_fitted and g[G_PB_ONBOARD] > 0.5)
     model = CV if sampled is None else int(g[G_MODEL])
     uses_v2x = record or pb_fitted or model == INTENT  # intent: the opponent's path arrives over V2X
-    motion = np.zeros(N_MOTION)  # the predicted motions of a sampled model (set per step, see the stage loop)
+    motion = np.zeros(N_MOTION)  # the predicted motions of a model other than cv (set per step, see the stage loop)
+    ego_bounds = np.ones(2)  # the bounds of the recorded paths' rates (curved.step_motions)
+    opp_bounds = np.ones(2)
+    if sampled is not None:  # (pruned from the cv specialisations by the argument's type)
+        if model != CV:
+            ego_bounds[0], ego_bounds[1] = path_rate_bounds(ex_r, ey_r, epsi_r, es_r, n)
+            opp_bounds[0], opp_bounds[1] = path_rate_bounds(ox_r, oy_r, opsi_r, os_r, n)
 
     for k in range(k_last + 1):
         t = k * dt  # the run's own clock; reported times are t0 + t
@@ -358,6 +370,7 @@ def _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r
         # -- stages, each on the state before this step's activations -------------------------------
         ttc = -1.0  # not computed yet this step
         tube_safety = -1.0  # the safety distance x_crash was computed with (-1: none yet)
+        tube_limit = INF  # and how far along the ego's path it was searched
         x_crash = INF
         motion_key = 0  # which stage's motions ttc and x_crash are of (0: none yet; sampled models)
         for stage in range(n_stages):
@@ -391,15 +404,18 @@ def _run_pair(g, st, key, t0, n, k_contact, ex_r, ey_r, epsi_r, ev_r, ea_r, es_r
                 if window + 1 != motion_key:
                     motion_key = window + 1
                     step_motions(motion, model, window, k, n, dt, s, idx, a_now, kappa, ex_r, ey_r, es_r,
-                                 ox_r, oy_r, opsi_r, os_r, ov, oa, visible_v2x)
+                                 ox_r, oy_r, opsi_r, os_r, ov, oa, visible_v2x, ego_bounds, opp_bounds)
                     ttc = motion_ttc(motion, n, s, epsi, v, ex_r, ey_r, epsi_r, es_r, opsi, ov, ox_r, oy_r, opsi_r, os_r,
                                      dx, dy, ehl, ehw, ohl, ohw, g[G_HORIZON])
                     tube_safety = -1.0
                     x_crash = INF
-                if ttc < INF and st[stage, S_DS] != tube_safety:
-                    tube_safety = st[stage, S_DS]
+                # only whether x_crash <= x_stop decides (TTB): the tube is searched up to x_stop (all of it
+                # when recording); a search that found it, or found nothing up to a longer limit, holds
+                limit = INF if record else _x_stop(g, st, stage, v, plant, t, command_now, g_mu)
+                if ttc < INF and (st[stage, S_DS] != tube_safety or (x_crash == INF and limit > tube_limit)):
+                    tube_safety, tube_limit = st[stage, S_DS], limit
                     x_crash = motion_x_crash(motion, n, s, epsi, v, ex_r, ey_r, epsi_r, es_r, opsi, ov, ox_r, oy_r, opsi_r,
-                                             os_r, dx, dy, ce, se, co, so, ehl, ehw, ohl, ohw, tube_safety, g[G_HORIZON])
+                                             os_r, dx, dy, ce, se, co, so, ehl, ehw, ohl, ohw, tube_safety, g[G_HORIZON], limit)
             if ttc < INF or record:
                 predicted, ttc_ok, x_stop, ttb_ok, accel_ok = _evaluate_stage(
                     g, st, stage, ttc, x_crash, v, plant, t, command_now, a_now, g_mu)

@@ -187,3 +187,73 @@ def opp_motion(model, v, a, yaw_rate, intent_known):
         return PATH, 0.0, 0.0
     return LINE, 0.0, 0.0
 
+
+
+# -- the rates of a predicted motion (the continuous geometry of both engines bounds them) ---------
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def speed_at(v, a, tau):
+    """Speed [m/s] after ``tau`` [s] from ``v`` at constant acceleration ``a``, clamped at 0."""
+    u = v + a * tau
+    return u if u > 0.0 else 0.0
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def top_speed(v, a, tau_end):
+    """The highest speed [m/s] of the profile from now until ``tau_end`` [s]."""
+    return speed_at(v, a, tau_end) if a > 0.0 else v
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def path_rates(kind, kappa, psi0, xs, ys, psis, ss, n, s0, length, segment):
+    """(tx, ty, k, knot, segment): the derivatives of the pose of :func:`pose_along` with respect
+    to the length [m] along the path just past ``length``: the position's (tx, ty) [m/m] and the
+    heading's k [rad/m]; ``knot`` [m] the length at which these rates next change (inf for a
+    line or an arc; the next recorded sample of a path). A recorded path is linear between its
+    samples in position and heading, so these rates hold from ``length`` up to ``knot``. A
+    length within 1 nm of a sample counts as past it (a step that ends on a sample goes on
+    with the next segment)."""
+    if kind == LINE:
+        return math.cos(psi0), math.sin(psi0), 0.0, math.inf, segment
+    if kind == ARC:
+        psi = psi0 + kappa * length
+        return math.cos(psi), math.sin(psi), kappa, math.inf, segment
+    idx = segment
+    s = s0 + length + 1e-9
+    while idx < n - 1 and ss[idx + 1] <= s:
+        idx += 1
+    if idx >= n - 1:
+        psi = psis[n - 1]
+        return math.cos(psi), math.sin(psi), 0.0, math.inf, idx
+    span = ss[idx + 1] - ss[idx]
+    return ((xs[idx + 1] - xs[idx]) / span, (ys[idx + 1] - ys[idx]) / span, (psis[idx + 1] - psis[idx]) / span,
+            ss[idx + 1] - s0, idx)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def path_rate_bounds(xs, ys, psis, ss, n):
+    """(tp, k): bounds over a whole recorded path (and its straight extension) of the position's
+    rate [m/m] and the heading's rate [rad/m] along its length (samples at the same length,
+    where the path does not move, are skipped)."""
+    tp, k = 1.0, 0.0
+    for i in range(n - 1):
+        span = ss[i + 1] - ss[i]
+        if span > 0.0:
+            tp = max(tp, math.hypot(xs[i + 1] - xs[i], ys[i + 1] - ys[i]) / span)
+            k = max(k, abs(psis[i + 1] - psis[i]) / span)
+    return tp, k
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def time_to_travel(v, a, tau, distance):
+    """Time [s] after ``tau`` until the profile (v, a) has driven ``distance`` [m] further
+    (inf: it stops before)."""
+    if distance <= 0.0:
+        return 0.0
+    u = speed_at(v, a, tau)
+    if a == 0.0:
+        return distance / u if u > 0.0 else math.inf
+    disc = u * u + 2.0 * a * distance
+    if disc < 0.0:
+        return math.inf
+    root = u + math.sqrt(disc)
+    return 2.0 * distance / root if root > 0.0 else math.inf

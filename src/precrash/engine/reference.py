@@ -21,7 +21,7 @@ Decisions where MODEL.md leaves a detail open (the kernel makes the same ones):
 - The driver's acceleration at step k is the recorded one at sample k, 0 past the recording.
 - Prediction models other than ``cv`` (``prediction.py``): one set of motions per step (per
   stage with ``ctrv``, whose opponent turn rate is seen over the stage's sensor delay), the
-  geometry of ``plain_prediction.py``; x_crash only with a predicted crash.
+  continuous geometry of ``plain_prediction.py``; x_crash only with a predicted crash.
 """
 
 from __future__ import annotations
@@ -147,7 +147,7 @@ def evaluate_stage(stage: Stage, config: Configuration, mu: float, ego: tuple, o
     ``ego`` and ``opp`` are (x, y, psi, v); ``sizes`` (ego_len, ego_wid, opp_len, opp_wid);
     ``t`` [s] on the run's own clock (the plant's). The simulation passes ego-centred positions.
     ``motions``: the (ego, opponent) predicted motions of a prediction model other than ``cv``
-    (sampled geometry, ``plain_prediction.py``); None: constant velocity, in closed form.
+    (continuous geometry, ``plain_prediction.py``); None: constant velocity, in closed form.
     ``memo``: answers already found in this step for the same states (and motions), which do
     not depend on the stage: the configuration space, TTC, time-to-evade and the tube per safety
     distance (filled in; the stages of a step share it).
@@ -224,9 +224,9 @@ def _stopping(stage: Stage, config: Configuration, mu: float, v: float, plant: P
 
 def _evaluate_sampled(stage: Stage, config: Configuration, mu: float, ego: tuple, opp: tuple, sizes: tuple, plant: Plant,
                       t: float, a_now: float, motions: tuple[sampled.Motion, sampled.Motion], memo: dict) -> dict:
-    """:func:`evaluate_stage` on a sampled prediction: TTC and evasion at the sample times,
-    x_crash along the predicted paths (exact for straight paths of both), only when a crash is
-    predicted (inf otherwise: it decides nothing then)."""
+    """:func:`evaluate_stage` on a prediction other than ``cv``: TTC and evasion over the
+    continuous predicted times, x_crash along the predicted paths (in closed form for straight
+    paths of both), only when a crash is predicted (inf otherwise: it decides nothing then)."""
     ego_motion, opp_motion = motions
     offset = (opp[0] - ego[0], opp[1] - ego[1])
     horizon = config.prediction.horizon_s
@@ -278,17 +278,16 @@ def _motions(model: int, stage: Stage, config: Configuration, dt: float, k: int,
              intent_known: bool) -> tuple[sampled.Motion, sampled.Motion]:
     """The (ego, opponent) predicted motions of step ``k`` for ``stage`` (``prediction.py``)."""
     kind, curvature, accel = pm.ego_motion(model, a_now, kappa)
-    ego = sampled.Motion(kind, curvature, epsi, v, accel,
-                         sampled.recorded_path(ego_path[0], ego_path[1], ego_path[2], ego_path[3], s) if kind == pm.PATH
-                         else sampled.NO_PATH)
+    path = sampled.recorded_path(ego_path[0], ego_path[1], ego_path[2], ego_path[3], s) if kind == pm.PATH else sampled.NO_PATH
+    ego = sampled.Motion(kind, curvature, epsi, v, accel, path, sampled.path_bounds(path))
     # the opponent's turn rate as the stage's own sensor has seen it, over its delay
     delay = config.v2x.delay_s if stage.name == "pb" else config.onboard.delay_s
     yaw_rate = pm.observed_yaw_rate(opp_path[2], n, k, _delay_steps(delay, dt), dt)
     kind, curvature, accel = pm.opp_motion(model, ov, oa, yaw_rate, intent_known)
     xs, ys, psis, ss = opp_path
     s_opp = ss[k] if k < n else ss[n - 1] + ov * ((k - (n - 1)) * dt)
-    opp = sampled.Motion(kind, curvature, opsi, ov, accel,
-                         sampled.recorded_path(xs, ys, psis, ss, s_opp) if kind == pm.PATH else sampled.NO_PATH)
+    path = sampled.recorded_path(xs, ys, psis, ss, s_opp) if kind == pm.PATH else sampled.NO_PATH
+    opp = sampled.Motion(kind, curvature, opsi, ov, accel, path, sampled.path_bounds(path))
     return ego, opp
 
 
