@@ -21,7 +21,8 @@ Models (:data:`MODEL_CODES`):
   known exactly), else as ``cv``.
 
 The geometry on these motions (first overlap, tube, evasion) is each engine's own; only the
-motions are shared, like the path and the stopping distance.
+motions and their rates (:func:`path_rates`, :func:`speed_at`, which bound how fast a footprint
+can move) are shared, like the path and the stopping distance.
 """
 
 from __future__ import annotations
@@ -37,17 +38,6 @@ CV, CA, CTRV, ROUTE, INTENT = (MODEL_CODES[m] for m in ("cv", "ca", "ctrv", "rou
 
 #: Path kinds of a predicted motion.
 LINE, ARC, PATH = 0, 1, 2
-
-#: Spacing [s] of the predicted times at which the footprints are tested (TTC, evasion) on
-#: curved or accelerated predictions: the TTC is the first such time with an overlap, at most
-#: one step later than the continuous first overlap.
-SAMPLE_STEP_S = 0.01
-#: Spacing [m] of the poses along the predicted paths at which the tube and the ego footprint
-#: are tested (x_crash on curved predictions), refined by :data:`BISECTIONS` halvings.
-SAMPLE_SPACING_M = 0.25
-#: Halvings of the sample spacing that place x_crash (0.25 m / 2^12 = 0.06 mm).
-BISECTIONS = 12
-
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def travel(v, a, tau):
@@ -144,21 +134,6 @@ def observed_yaw_rate(psis, n, k, window_steps, dt):
 def arc_curvature(v, yaw_rate):
     """Curvature [1/m] of a constant-turn-rate path: yaw rate over speed (0 at standstill)."""
     return yaw_rate / v if v > 0.0 else 0.0
-
-
-def sample_times(horizon_s: float) -> np.ndarray:
-    """The predicted times [s] tested on sampled predictions: 0, SAMPLE_STEP_S, ... up to the
-    horizon (both engines use these)."""
-    count = int(math.floor(horizon_s / SAMPLE_STEP_S + 1e-9))
-    return np.arange(count + 1) * SAMPLE_STEP_S
-
-
-def sample_lengths(length_m: float) -> np.ndarray:
-    """Distances [m] along a predicted path tested for x_crash: 0, SAMPLE_SPACING_M, ... and
-    ``length_m`` itself."""
-    count = int(math.floor(length_m / SAMPLE_SPACING_M))
-    lengths = np.arange(count + 1) * SAMPLE_SPACING_M
-    return lengths if lengths[-1] == length_m else np.append(lengths, length_m)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
