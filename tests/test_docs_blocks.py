@@ -49,6 +49,8 @@ SUBSTITUTIONS: dict[str, str] = {
     "--preset paper": "paper-small.toml --workers 1",
     # the counterfactual preset on one case (SYN0005, a crash of each of its systems)
     "--preset counterfactual": "counterfactual-small.toml --workers 1",
+    # the assumptions preset is 1,155 configurations x 1000 cases: two of its factors, one at a time, on one case
+    "sensitivity assumptions": "sensitivity sensitivity-small.toml --workers 1",
     'run_study("paper"': 'run_study("paper-small.toml", workers=1',
     # a study file of your own: a small one (one case x 2 configurations)
     "my-study.toml": "small-study.toml",
@@ -112,6 +114,10 @@ def write_stand_ins(folder: Path) -> None:
     counterfactual = preset("counterfactual").model_dump(mode="json")
     counterfactual["cases"] = {"source": "default", "case_ids": ["SYN0005"]}
     (folder / "counterfactual-small.toml").write_text(_toml(counterfactual), encoding="utf-8")
+    assumptions = preset("assumptions").model_dump(mode="json", exclude_none=True)
+    assumptions["cases"] = {"source": "default", "case_ids": ["SYN0005"]}
+    assumptions["sensitivity"] = {"method": "oat", "factor": assumptions["sensitivity"]["factor"][:2]}
+    (folder / "sensitivity-small.toml").write_text(study_from_dict(assumptions).to_toml(), encoding="utf-8")
     small = {"name": "small", "description": "one case, two configurations",
              "cases": {"source": "default", "case_ids": ["SYN0005"]},
              "sweep": [{"label": "grid", "systems": ["aeb", "two-stage"], "sensor_sets": ["1R1V"], "v2x_ttc_s": [2.0]}]}

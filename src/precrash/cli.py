@@ -571,8 +571,9 @@ def sensitivity_command(
         ranked = results.ranked(points.base.index)
         top = ranked[ranked["applies"]].head(3)
         measure = MEASURE[sensitivity.method]
-        words = ", ".join(f"{r.factor} ({getattr(r, measure):.2f})" for r in top.itertuples())
-        typer.echo(f"  {points.base.label}: avoided {top['value'].iloc[0]:.1f} %; most: {words}")
+        words = ", ".join(f"{r.factor} ({getattr(r, measure):.2f})" for r in top.itertuples()) or "no factor applies to this system"
+        share = f"avoided {ranked['value'].iloc[0]:.1f} %" if len(ranked) else "no index"
+        typer.echo(f"  {points.base.label}: {share}; most: {words}")
     typer.echo(f"report: {out / 'report.html'}")
 
 

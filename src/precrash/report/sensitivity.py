@@ -49,6 +49,8 @@ def ranked(indices: pd.DataFrame, method: str, config: int, output: str = "avoid
     """The factors of one base configuration that apply to its system, ranked for one output: a display frame."""
     rows = indices[(indices["config"] == config) & (indices["output"] == output) & (indices["weighted"] == weighted)
                    & indices["applies"]]
+    columns = ["rank", "factor", "range"] + {"oat": ["at low [%]", "at high [%]", "swing [pp]"], "sobol": ["ST", "S1"]}.get(
+        method, ["mu* [pp]", "mu [pp]", "sigma [pp]"])
     shown = []
     for r in rows.sort_values(["rank", "factor"]).itertuples(index=False):
         row = {"rank": r.rank, "factor": r.factor, "range": f"{r.low:g} to {r.high:g}"}
@@ -59,7 +61,7 @@ def ranked(indices: pd.DataFrame, method: str, config: int, output: str = "avoid
         else:
             row |= {"mu* [pp]": f"{r.mu_star:.2f} ± {r.mu_star_conf:.2f}", "mu [pp]": _fmt(r.mu), "sigma [pp]": _fmt(r.sigma)}
         shown.append(row)
-    return pd.DataFrame(shown)
+    return pd.DataFrame(shown, columns=columns)  # no rows where no factor applies to the system
 
 
 def _markdown(frame: pd.DataFrame) -> str:
@@ -108,7 +110,8 @@ def sensitivity_markdown(indices: pd.DataFrame, method: str, heading: str) -> st
         value = rows["value"].iloc[0] if len(rows) else float("nan")
         parts.append(f"## {label}\n\nAvoided share at the base configuration: {_fmt(value, 1)} %.\n")
         unweighted = ranked(indices, method, config)
-        parts.append(_markdown(unweighted))
+        if len(unweighted):
+            parts.append(_markdown(unweighted))
         if _not_applying_words(indices, config):
             parts.append(_not_applying_words(indices, config) + "\n")
         weighted = ranked(indices, method, config, weighted=True)

@@ -121,8 +121,8 @@ def sensitivity_indices(plan: SamplePlan, sensitivity: Sensitivity, runs: pd.Dat
                 continue
             y = np.nan_to_num(y)  # an output that no run of this base has (a cause of another system): 0 %
             base_value = 0.0 if np.isnan(base_value) else base_value
-            if not y.any() and base_value == 0:
-                continue  # a cause of another system
+            if output != AVOIDED and not y.any() and base_value == 0:
+                continue  # a cause of another system (the avoided share is kept, at 0 % too)
             for factor, index in zip(sensitivity.factor, _indices(sensitivity, points, y, base_value)):
                 rows.append({"config": base.index, "label": base.label, "system": base.system, "sensor_set": base.sensor_set,
                              "output": output, "weighted": bool(weighted), "factor": factor.label,
