@@ -465,6 +465,17 @@ def ncap(
 # --- end precrash ncap ---------------------------------------------------------------------------
 
 # -- precrash run: a whole study (study issue) ------------------------------------------------------
+def check_run_options(chunk_size: int | None, workers: int | None, executor: str, out: Path) -> None:
+    """The options `run` and `sensitivity` share, checked before any work."""
+    if chunk_size is not None and chunk_size < 1:
+        raise PrecrashError(f"--chunk-size must be at least 1 run, not {chunk_size}")
+    if workers is not None and workers < 1:
+        raise PrecrashError(f"--workers must be at least 1, not {workers}")
+    if executor not in ("local", "processes", "dask"):
+        raise PrecrashError(f"--executor must be local, processes or dask, not {executor!r}")
+    check_output_folder(out)
+
+
 @app.command("run")
 def run_command(
     study: Path | None = typer.Argument(None, help="study file (TOML); or use --preset"),
@@ -484,13 +495,7 @@ def run_command(
 
     if (study is None) == (preset is None):
         raise PrecrashError("name a study file or --preset NAME (one of them)")
-    if chunk_size is not None and chunk_size < 1:
-        raise PrecrashError(f"--chunk-size must be at least 1 run, not {chunk_size}")
-    if workers is not None and workers < 1:
-        raise PrecrashError(f"--workers must be at least 1, not {workers}")
-    if executor not in ("local", "processes", "dask"):
-        raise PrecrashError(f"--executor must be local, processes or dask, not {executor!r}")
-    check_output_folder(out)
+    check_run_options(chunk_size, workers, executor, out)
     if preset is not None:
         chosen = load_preset(preset)
     else:
@@ -543,13 +548,7 @@ def sensitivity_command(
     from .study.indices import MEASURE
     from .study.model import as_study
 
-    if chunk_size is not None and chunk_size < 1:
-        raise PrecrashError(f"--chunk-size must be at least 1 run, not {chunk_size}")
-    if workers is not None and workers < 1:
-        raise PrecrashError(f"--workers must be at least 1, not {workers}")
-    if executor not in ("local", "processes", "dask"):
-        raise PrecrashError(f"--executor must be local, processes or dask, not {executor!r}")
-    check_output_folder(out)
+    check_run_options(chunk_size, workers, executor, out)
     chosen = as_study(study)
     if (method is not None or samples is not None) and chosen.sensitivity is not None:
         chosen = chosen.with_sensitivity(method=method, samples=samples)

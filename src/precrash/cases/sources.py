@@ -74,10 +74,15 @@ def _openscenario(path: Path, ego_participant: int | None = None) -> Loaded:
 
 def _openscenario_folder(path: Path, ego_participant: int | None = None) -> Loaded:
     """Every ``.xosc`` file of a folder, one case each; a file that cannot be read is a rejection."""
+    return _each_file(sorted(path.glob("*.xosc")), lambda file: _openscenario(file, ego_participant))
+
+
+def _each_file(files: list[Path], read: Callable[[Path], Loaded]) -> Loaded:
+    """The cases of every file; a file whose reading fails is one rejection (named by its stem)."""
     cases, rejected = [], []
-    for file in sorted(path.glob("*.xosc")):
+    for file in files:
         try:
-            found, dropped = _openscenario(file, ego_participant)
+            found, dropped = read(file)
         except InputError as error:
             rejected.append(Rejection(file.stem, str(file), str(error)))
             continue
@@ -110,16 +115,7 @@ def _via_esmini(path: Path, ego_participant: int | None, esmini: str | None) -> 
     files = sorted(path.glob("*.xosc"))
     if not files:
         raise InputError("--via esmini: the folder holds no .xosc file", file=str(path))
-    cases, rejected = [], []
-    for file in files:
-        try:
-            found, dropped = play(file, esmini=esmini, ego=ego_participant)
-        except InputError as error:
-            rejected.append(Rejection(file.stem, str(file), str(error)))
-            continue
-        cases.extend(found)
-        rejected.extend(dropped)
-    return cases, rejected
+    return _each_file(files, lambda file: play(file, esmini=esmini, ego=ego_participant))
 
 
 #: How a source may be read (``via``): precrash's own readers (None), or esmini playing .xosc files.
